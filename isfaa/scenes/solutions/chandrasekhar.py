@@ -1,0 +1,42 @@
+"""Zero-temperature electron pressure (Chandrasekhar 1939, ch. X) and its white dwarfs.
+
+With x = p_F / (m_e c) and n_e = rho / (mu_e m_u) = 8 pi x^3 / (3 lambda_C^3),
+lambda_C = h / (m_e c):
+  P(x) = A [x (2x^2 - 3) sqrt(1 + x^2) + 3 asinh x],   A = pi m_e^4 c^5 / (3 h^3)
+  dP/dx = 8 A x^4 / sqrt(1 + x^2),   dx/drho = x / (3 rho).
+Reference structures (GUIDE section 4, mu_e = 2): 1.2 Msun -> rho_c 1.18e8 g/cc,
+R = 4165 km; M_Ch = 1.4563 Msun.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ...units import AMU, C_LIGHT, H_PLANCK, M_ELECTRON
+
+_A = np.pi * M_ELECTRON**4 * C_LIGHT**5 / (3.0 * H_PLANCK**3)
+_X_PER_NE = (3.0 / (8.0 * np.pi)) ** (1.0 / 3.0) * H_PLANCK / (M_ELECTRON * C_LIGHT)
+
+
+@dataclass(frozen=True)
+class ColdElectronGas:
+    """Barotropic T = 0 electron pressure for electron molecular weight ``mu_e``."""
+
+    mu_e: float = 2.0
+
+    def fermi_momentum(self, rho):
+        """x = p_F / (m_e c) at density rho (g/cm^3)."""
+        return _X_PER_NE * (np.asarray(rho) / (self.mu_e * AMU)) ** (1.0 / 3.0)
+
+    def pressure(self, rho):
+        """(P, dP/drho) at density rho."""
+        rho = np.asarray(rho, dtype=float)
+        x = self.fermi_momentum(rho)
+        s = np.sqrt(1.0 + x * x)
+        p = _A * (x * (2.0 * x * x - 3.0) * s + 3.0 * np.arcsinh(x))
+        # small x: the bracket cancels to 8/5 x^5 - 4/7 x^7 (avoid round-off below x ~ 1e-3)
+        small = x < 1e-3
+        p = np.where(small, _A * (1.6 * x**5 - (4.0 / 7.0) * x**7), p)
+        dp_drho = 8.0 * _A * x**4 / s * x / (3.0 * rho)
+        return p, dp_drho

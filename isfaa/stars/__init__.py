@@ -1,0 +1,1 @@
+"""Stellar models: 1D hydrostatic structures, their particle realisations and relaxation."""
