@@ -40,6 +40,7 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     """Validate everything before anything is written."""
     scene = get_scene(scene_name)
     values = resolve(scene.params, layers)
+    scene.validate(values)
     out = Path(out)
     if (out / RUN_FILE).exists() and not force:
         status = read_run(out).meta.get("status", "unknown")

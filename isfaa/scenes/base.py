@@ -37,6 +37,10 @@ class Scene(ABC):
     params: dict[str, Param] = {}
     physics_terms: tuple[str, ...] = ()
 
+    def validate(self, values: dict[str, Any]) -> None:
+        """Reject parameter combinations with no valid scene (ParameterError) before
+        anything is written; default: none beyond the per-parameter checks."""
+
     @abstractmethod
     def build(self, values: dict[str, Any]) -> SceneSetup:
         """Particles, domain and physics for the resolved parameters ``values``."""

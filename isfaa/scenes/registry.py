@@ -8,8 +8,9 @@ from ..params import ParameterError
 from .base import Scene
 from .freefall import FreeFall
 from .sedov import Sedov
+from .white_dwarf import WhiteDwarf
 
-BUILTIN = (Sedov, FreeFall)
+BUILTIN = (Sedov, FreeFall, WhiteDwarf)
 
 
 def available_scenes() -> dict[str, Scene]:

@@ -3,7 +3,9 @@
 With x = p_F / (m_e c) and n_e = rho / (mu_e m_u) = 8 pi x^3 / (3 lambda_C^3),
 lambda_C = h / (m_e c):
   P(x) = A [x (2x^2 - 3) sqrt(1 + x^2) + 3 asinh x],   A = pi m_e^4 c^5 / (3 h^3)
-  dP/dx = 8 A x^4 / sqrt(1 + x^2),   dx/drho = x / (3 rho).
+  dP/dx = 8 A x^4 / sqrt(1 + x^2),   dx/drho = x / (3 rho),
+  E_kin/V = A [8 x^3 (sqrt(1 + x^2) - 1) - x (2x^2 - 3) sqrt(1 + x^2) - 3 asinh x]
+(kinetic energy without rest mass; u = E/(V rho) obeys du/drho = P / rho^2).
 Reference structures (GUIDE section 4, mu_e = 2): 1.2 Msun -> rho_c 1.18e8 g/cc,
 R = 4165 km; M_Ch = 1.4563 Msun.
 """
@@ -17,6 +19,18 @@ from ...units import AMU, C_LIGHT, H_PLANCK, M_ELECTRON
 
 _A = np.pi * M_ELECTRON**4 * C_LIGHT**5 / (3.0 * H_PLANCK**3)
 _X_PER_NE = (3.0 / (8.0 * np.pi)) ** (1.0 / 3.0) * H_PLANCK / (M_ELECTRON * C_LIGHT)
+
+_X_SERIES = 0.1
+# P/A = sum_k c_k x^(5+2k) from integrating dP/dx = 8 x^4 (1 + x^2)^(-1/2) term by term
+_P_SERIES = (8.0 / 5.0, -4.0 / 7.0, 1.0 / 3.0, -5.0 / 22.0, 35.0 / 208.0)
+_E_SERIES = (12.0 / 5.0, -3.0 / 7.0, 1.0 / 6.0, -15.0 / 176.0, 21.0 / 416.0)
+
+
+def _poly(y, coeffs):
+    out = np.zeros_like(y)
+    for c in reversed(coeffs):
+        out = out * y + c
+    return out
 
 
 @dataclass(frozen=True)
@@ -35,8 +49,17 @@ class ColdElectronGas:
         x = self.fermi_momentum(rho)
         s = np.sqrt(1.0 + x * x)
         p = _A * (x * (2.0 * x * x - 3.0) * s + 3.0 * np.arcsinh(x))
-        # small x: the bracket cancels to 8/5 x^5 - 4/7 x^7 (avoid round-off below x ~ 1e-3)
-        small = x < 1e-3
-        p = np.where(small, _A * (1.6 * x**5 - (4.0 / 7.0) * x**7), p)
+        # small x: the bracket cancels to a series in x^2 (round-off ~1e-16/x^4 otherwise);
+        # at the switch x = 0.1 both forms agree to ~1e-11
+        p = np.where(x < _X_SERIES, _A * x**5 * _poly(x * x, _P_SERIES), p)
         dp_drho = 8.0 * _A * x**4 / s * x / (3.0 * rho)
         return p, dp_drho
+
+    def energy(self, rho):
+        """Specific kinetic energy u(rho) of the electrons (erg/g, rest mass excluded)."""
+        rho = np.asarray(rho, dtype=float)
+        x = self.fermi_momentum(rho)
+        s = np.sqrt(1.0 + x * x)
+        e = _A * (8.0 * x**3 * (s - 1.0) - x * (2.0 * x * x - 3.0) * s - 3.0 * np.arcsinh(x))
+        e = np.where(x < _X_SERIES, _A * x**5 * _poly(x * x, _E_SERIES), e)  # -> 3/2 P for x << 1
+        return e / rho

@@ -1,0 +1,180 @@
+"""A white dwarf in hydrostatic equilibrium (3D, CGS): the seed's target system.
+
+Build: the 1D isothermal structure dm/dr = 4 pi r^2 rho, dP/dr = -G m rho / r^2 with
+the chosen EOS at the initial temperature (isfaa.stars.hydrostatic); equal-mass
+particles on a stretched fcc lattice matching m(r) (isfaa.stars.placement); SPH
+density and h by the consistent summation; damped relaxation to SPH equilibrium
+(isfaa.stars.relax), cached on disk by every parameter that changes the model
+(isfaa.stars.cache).  The run then evolves the star from rest: a stable integrator
+keeps rho_c, the energies and the virial balance 3 int P/rho dm + E_grav = 0.
+Cold-limit reference (GUIDE section 4, mu_e = 2): 1.2 Msun -> rho_c 1.18e8 g/cc, R 4165 km.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..io.gadget import SnapshotUnits
+from ..params import Param, ParameterError
+from ..particles.particle_set import Domain, ParticleSet
+from ..physics.density import consistent_density, smoothing_length
+from ..physics.eos.degenerate import DegenerateIdeal
+from ..physics.eos.stellar import composition_from_spec
+from ..stars import cache
+from ..stars.hydrostatic import StarModel, model_of_mass
+from ..stars.placement import stretched_lattice
+from ..stars.relax import RelaxOptions, relax_star
+from ..units import G_NEWTON, M_SUN
+from .base import Scene, SceneSetup, make_physics
+
+CENTRAL_PARTICLES = 16  # rho_c, T_c: means over the particles nearest the centre of mass
+EOS_CHOICES = ("degenerate_ideal",)
+
+WHITE_DWARF_PARAMS = {
+    "mass": Param(1.2, float, "Msun", "white-dwarf mass", positive=True),
+    "composition": Param("C12:0.5,O16:0.5", str, "", "mass fractions, e.g. 'C12:0.5,O16:0.5'"),
+    "temperature": Param(1e7, float, "K", "temperature of the isothermal initial model", positive=True),
+    "n": Param(5000, int, "particles", "number of SPH particles", minimum=100),
+    "eos": Param("degenerate_ideal", str, "", "equation of state", choices=EOS_CHOICES),
+    "softening": Param(None, float, "cm", "fixed gravitational softening (none = adaptive, h)",
+                       positive=True, optional=True),
+    "relax": Param(True, bool, "", "relax the particle star to SPH equilibrium (cached)"),
+    "relax_tol": Param(1e-4, float, "", "relaxed when E_kin < relax_tol |E_grav|", positive=True),
+    "t_end": Param(15.0, float, "s", "end time (~10 dynamical times at 1.2 Msun)", positive=True),
+    "snap_dt": Param(1.5, float, "s", "simulated time between snapshots", positive=True),
+}
+
+# everything that changes the relaxed particle model (the cache key)
+MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "kernel", "eta", "alpha", "beta",
+              "visc_eps", "balsara", "grad_h", "softening", "relax_tol", "seed", "courant", "force_factor")
+
+
+@dataclass(frozen=True)
+class StarSpec:
+    """The 1D model a scene starts from."""
+
+    eos: object
+    temperature: float
+    model: StarModel
+
+    @property
+    def t_dyn(self) -> float:
+        """1 / sqrt(G rho_mean)."""
+        rho_mean = 3.0 * self.model.mass / (4.0 * np.pi * self.model.radius**3)
+        return 1.0 / np.sqrt(G_NEWTON * rho_mean)
+
+
+def make_star_eos(name: str, composition: str):
+    try:
+        comp = composition_from_spec(composition)
+    except ValueError as err:
+        raise ParameterError(f"parameter 'composition' = {composition!r}: {err}") from None
+    if name == "degenerate_ideal":
+        return DegenerateIdeal(comp.mu_e, comp.abar)
+    raise ParameterError(f"parameter 'eos' = {name!r} is not allowed; choose one of: {', '.join(EOS_CHOICES)}")
+
+
+def star_spec(values) -> StarSpec:
+    """Solve the isothermal 1D structure; ParameterError if no such star exists."""
+    eos = make_star_eos(values["eos"], values["composition"])
+    temperature = values["temperature"]
+    try:
+        model = model_of_mass(lambda rho: eos.isothermal_pressure(rho, temperature), values["mass"] * M_SUN)
+    except ValueError as err:
+        raise ParameterError(f"parameter 'mass' = {values['mass']} Msun: {err}") from None
+    return StarSpec(eos, temperature, model)
+
+
+def central_mask(p: ParticleSet, k: int = CENTRAL_PARTICLES) -> np.ndarray:
+    """Indices of the k particles nearest the centre of mass."""
+    com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+    r2 = np.sum((p.pos - com) ** 2, axis=1)
+    return np.argpartition(r2, min(k, p.n) - 1)[: min(k, p.n)]
+
+
+class WhiteDwarf(Scene):
+    name = "white_dwarf"
+    description = "relaxed 3D white dwarf in hydrostatic equilibrium (CGS) vs its 1D model"
+    physics_terms = ("continuity", "pressure", "viscosity", "gravity")
+    params = WHITE_DWARF_PARAMS
+
+    def validate(self, values) -> None:
+        star_spec(values)
+
+    # -- build -----------------------------------------------------------------
+    def build(self, values) -> SceneSetup:
+        spec = star_spec(values)
+        domain = Domain.open(3, spec.model.radius)
+        physics = make_physics(values, 3, domain, self.physics_terms, spec.eos, G_NEWTON, values["softening"])
+        particles, info = self.initial_particles(values, spec, physics, domain)
+        return SceneSetup(particles, domain, physics, SnapshotUnits.cgs(), data={"spec": spec, "relax": info})
+
+    def initial_particles(self, values, spec: StarSpec, physics, domain) -> tuple[ParticleSet, dict]:
+        key = {k: values[k] for k in MODEL_KEYS}
+        path = cache.model_path(self.name_of_model, key)
+        cached = cache.load_model(path) if values["relax"] else None
+        if cached is not None:
+            return cached[0], {**cached[1], "from_cache": 1.0}
+        p = self.lattice_star(values, spec, physics, domain)
+        if not values["relax"]:
+            return p, {"relaxed": 0.0}
+        iso = lambda rho: spec.eos.energy(rho, spec.temperature)  # noqa: E731
+        opt = RelaxOptions(spec.t_dyn, values["relax_tol"], courant=values["courant"],
+                           force_factor=values["force_factor"])
+        res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
+        if not res.converged:
+            raise RuntimeError(f"white-dwarf relaxation did not reach E_kin < {values['relax_tol']:g} |E_grav| "
+                               f"in {opt.max_time:g} t_dyn (reached {res.e_kin_ratio:.3g})")
+        info = {"relaxed": 1.0, "relax_time": res.time, "relax_steps": float(res.steps),
+                "relax_e_kin_ratio": res.e_kin_ratio, "relax_probes": float(res.probes)}
+        cache.save_model(path, res.particles, key, info)
+        return res.particles, {**info, "from_cache": 0.0}
+
+    name_of_model = "white_dwarf"
+
+    @staticmethod
+    def lattice_star(values, spec: StarSpec, physics, domain) -> ParticleSet:
+        """Stretched lattice, model-density h, consistent SPH density, isothermal u."""
+        pos, mass = stretched_lattice(spec.model, values["n"], values["seed"])
+        r = np.sqrt(np.sum(pos**2, axis=1))
+        rho_model = np.maximum(spec.model.density_at(r), 1e-6 * spec.model.rho_c)
+        h0 = smoothing_length(mass, rho_model, values["eta"], 3)
+        rho, h = consistent_density(pos, mass, h0, physics.kernel, values["eta"], domain.box_lengths(), domain.lo)
+        u = spec.eos.energy(rho, spec.temperature)
+        return ParticleSet(pos, np.zeros_like(pos), mass, u, rho, h)
+
+    # -- diagnostics -----------------------------------------------------------
+    def diagnostics(self, setup, p, t, values) -> dict[str, float]:
+        core = central_mask(p)
+        out = {"rho_c": float(np.mean(p.rho[core])), "rho_max": float(np.max(p.rho))}
+        state = setup.physics.eos.state(p.rho[core], p.u[core])
+        if state.temperature is not None:
+            out["T_c"] = float(np.mean(state.temperature))
+        return out
+
+    def summary(self, setup, p, t, series, values) -> dict[str, float]:
+        spec: StarSpec = setup.data["spec"]
+        model = spec.model
+        e_grav0 = abs(series["e_pot"][0])
+        eos = setup.physics.eos.state(p.rho, p.u)
+        thermal = 3.0 * float(np.sum(p.mass * eos.pressure / p.rho))
+        com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+        r = np.sort(np.sqrt(np.sum((p.pos - com) ** 2, axis=1)))
+        out = {
+            "t_dyn": spec.t_dyn, "dynamical_times": t / spec.t_dyn,
+            "model_rho_c": model.rho_c, "model_radius": model.radius, "model_e_grav": model.gravitational_energy(),
+            "rho_c_initial": float(series["rho_c"][0]), "rho_c_final": float(series["rho_c"][-1]),
+            "rho_c_max_rel_change": float(np.max(np.abs(series["rho_c"] / series["rho_c"][0] - 1.0))),
+            "e_kin_max_over_e_grav": float(np.max(series["e_kin"]) / e_grav0),
+            "energy_drift_over_e_grav": float(np.max(np.abs(series["e_tot"] - series["e_tot"][0])) / e_grav0),
+            "e_grav_initial": float(series["e_pot"][0]), "e_grav_final": float(series["e_pot"][-1]),
+            "e_int_initial": float(series["e_int"][0]),
+            "virial_ratio": thermal / abs(float(series["e_pot"][-1])),
+            "radius_99": float(r[int(0.99 * (len(r) - 1))]), "radius_max": float(r[-1]),
+        }
+        if "T_c" in series:
+            out["T_c_initial"], out["T_c_final"] = float(series["T_c"][0]), float(series["T_c"][-1])
+        out.update({f"relax_{k}" if not k.startswith("relax") else k: v for k, v in setup.data["relax"].items()})
+        return out
