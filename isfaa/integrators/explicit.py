@@ -44,6 +44,10 @@ class ExplicitKDK:
                 nl = self.neighbours.current(p)
         state.rates, state.eos_state = self.physics.rates(p, nl, self.timers)
 
+    def refresh(self, state: SimState) -> None:
+        """Re-evaluate the rates after the particles were changed between steps."""
+        self.evaluate(state)
+
     def start(self, state: SimState) -> None:
         """Sort particles along the Z curve and evaluate the initial rates."""
         self.neighbours.maybe_sort(state.particles, force=True)

@@ -32,7 +32,8 @@ _EXTRA_UNITS = MappingProxyType({
     "SoundSpeed": ((0, 1, -1), "cm/s"),
     "Acceleration": ((0, 1, -2), "cm/s^2"),
 })
-_FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K"})
+_FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K",
+                                 "AccretedMassFraction": "dimensionless"})
 # ParticleSet attribute -> dataset name (ids handled separately)
 _FIELD_DATASETS = (("pos", "Coordinates"), ("vel", "Velocities"), ("mass", "Masses"),
                    ("rho", "Density"), ("u", "InternalEnergy"), ("h", "SmoothingLength"))

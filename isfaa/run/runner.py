@@ -91,6 +91,8 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
                 return _finish(job, setup, integ, state, rec, wall0, "failed", f"max_steps={v['max_steps']} reached")
             t_snap = min(next_index * snap_dt, t_end)
             step = integ.step(state, t_snap - state.time)
+            if job.scene.apply_sources(setup, state, step.dt, v):
+                integ.refresh(state)
             rec.append(_row(job, setup, state, step, time.perf_counter() - wall0))
             progress.update(state.time, state.step)
             if state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
@@ -174,6 +176,7 @@ def _snapshot(job, setup, state, rec: RunRecord, index: int) -> None:
         extra["Pressure"] = state.eos_state.pressure
         if state.eos_state.temperature is not None:
             extra["Temperature"] = state.eos_state.temperature
+    extra.update(job.scene.snapshot_fields(setup, state.particles))
     write_snapshot(job.out / SNAP_DIR / name, state.particles, setup.domain, state.time,
                    units=setup.units, extra=extra)
     rec.snapshots.append((index, state.time, f"{SNAP_DIR}/{name}"))

@@ -45,6 +45,15 @@ class Scene(ABC):
     def build(self, values: dict[str, Any]) -> SceneSetup:
         """Particles, domain and physics for the resolved parameters ``values``."""
 
+    def apply_sources(self, setup: SceneSetup, state, dt: float, values) -> bool:
+        """Operator-split sources after each step (e.g. accretion); True if the particles
+        changed, so the integrator re-evaluates its rates (default: none)."""
+        return False
+
+    def snapshot_fields(self, setup: SceneSetup, p: ParticleSet) -> dict[str, np.ndarray]:
+        """Extra per-particle snapshot datasets, in row order (default: none)."""
+        return {}
+
     def diagnostics(self, setup: SceneSetup, p: ParticleSet, t: float, values) -> dict[str, float]:
         """Scalars recorded at every step (default: none)."""
         return {}

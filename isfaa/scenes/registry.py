@@ -8,9 +8,10 @@ from ..params import ParameterError
 from .base import Scene
 from .freefall import FreeFall
 from .sedov import Sedov
+from .wd_accretion import WDAccretion
 from .white_dwarf import WhiteDwarf
 
-BUILTIN = (Sedov, FreeFall, WhiteDwarf)
+BUILTIN = (Sedov, FreeFall, WhiteDwarf, WDAccretion)
 
 
 def available_scenes() -> dict[str, Scene]:

@@ -75,6 +75,12 @@ class ImplicitTheta:
         state.rates, ctx = self._evaluate(state.particles, self._list)
         state.eos_state = ctx.eos_state
 
+    def refresh(self, state: SimState) -> None:
+        """Re-evaluate the rates after the particles were changed between steps."""
+        self._ensure_list(state.particles.pos, state.particles.h)
+        state.rates, ctx = self._evaluate(state.particles, self._list)
+        state.eos_state = ctx.eos_state
+
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
         return state_courant_dt(state, self.control)
 

@@ -1,0 +1,82 @@
+"""A relaxed white dwarf loaded by surface accretion (isfaa.stars.accretion).
+
+The star is the ``white_dwarf`` model of the same parameters (same cache entry), so a
+sweep over Mdot, K or the acceleration factor never redoes a relaxation.  Real rates
+(1e-8 .. 1e-6 Msun/yr, GUIDE section 4) change the star on ~1e6 yr; the run applies
+Mdot_eff = mdot x acceleration, and every output states the factor.  The mass budget
+M(t) - M(0) - Mdot_eff t is recorded at every step.
+Limitation: the EOS keeps the star's composition; the accreted composition sets the
+ion content of the accreted energy only through its temperature, and the accreted
+mass per particle is tracked for the composition-aware EOS to come.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ..params import Param, ParameterError
+from ..physics.eos.stellar import composition_from_spec
+from ..stars.accretion import SurfaceAccretion
+from ..units import M_SUN, YEAR
+from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf
+
+ACCRETION_PARAMS = {
+    "mdot": Param(1e-7, float, "Msun/yr", "physical accretion rate", minimum=0.0),
+    "acceleration": Param(1e11, float, "", "time-acceleration factor: applied rate = mdot x acceleration",
+                          positive=True),
+    "accreted_composition": Param("He4:1", str, "", "mass fractions of the accreted matter"),
+    "accreted_temperature": Param(1e7, float, "K", "temperature of the accreted matter", positive=True),
+    "accretion_layer": Param(0.05, float, "", "fraction of particles (outermost) that receive the mass",
+                             positive=True, maximum=1.0),
+}
+
+
+class WDAccretion(WhiteDwarf):
+    name = "wd_accretion"
+    description = "relaxed white dwarf with surface mass loading at Mdot x acceleration (CGS)"
+    params = {**WHITE_DWARF_PARAMS, **ACCRETION_PARAMS,
+              "t_end": Param(15.0, float, "s", "end time (simulated, accelerated)", positive=True)}
+
+    def validate(self, values) -> None:
+        try:
+            composition_from_spec(values["accreted_composition"])
+        except ValueError as err:
+            raise ParameterError(f"parameter 'accreted_composition' = {values['accreted_composition']!r}: "
+                                 f"{err}") from None
+        super().validate(values)
+
+    def build(self, values):
+        setup = super().build(values)
+        eos, t_acc = setup.physics.eos, values["accreted_temperature"]
+        rate = values["mdot"] * values["acceleration"] * M_SUN / YEAR
+        setup.data["accretion"] = SurfaceAccretion(rate, values["accretion_layer"],
+                                                   lambda rho: eos.energy(rho, t_acc), values["eta"])
+        setup.data["mass0"] = float(np.sum(setup.particles.mass))
+        setup.data["accreted_by_id"] = np.zeros(int(setup.particles.ids.max()) + 1)
+        return setup
+
+    def apply_sources(self, setup, state, dt, values) -> bool:
+        acc: SurfaceAccretion = setup.data["accretion"]
+        return acc.apply(state.particles, setup.physics.kernel, dt, setup.data["accreted_by_id"]) > 0
+
+    def snapshot_fields(self, setup, p) -> dict[str, np.ndarray]:
+        return {"AccretedMassFraction": setup.data["accreted_by_id"][p.ids] / p.mass}
+
+    def diagnostics(self, setup, p, t, values) -> dict[str, float]:
+        out = super().diagnostics(setup, p, t, values)
+        m0, rate = setup.data["mass0"], setup.data["accretion"].rate
+        out["accreted_mass"] = rate * t
+        out["mass_budget_error"] = (float(np.sum(p.mass)) - m0 - rate * t) / m0
+        out["time_acceleration"] = values["acceleration"]
+        return out
+
+    def summary(self, setup, p, t, series, values) -> dict[str, float]:
+        out = super().summary(setup, p, t, series, values)
+        out.update({"time_acceleration": values["acceleration"],
+                    "mdot_effective_msun_per_yr": values["mdot"] * values["acceleration"],
+                    "physical_time_yr": t * values["acceleration"] / YEAR,
+                    "accreted_mass_msun": setup.data["accretion"].rate * t / M_SUN,
+                    "mass_budget_max_error": float(np.max(np.abs(series["mass_budget_error"]))),
+                    "rho_c_final_over_initial": float(series["rho_c"][-1] / series["rho_c"][0])})
+        if "T_c" in series:
+            out["T_c_final_over_initial"] = float(series["T_c"][-1] / series["T_c"][0])
+        return out
