@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...scenes.solutions.chandrasekhar import ColdElectronGas
+from .cold_electrons import ColdElectronGas
 from ...units import AMU, K_BOLTZMANN
 from .base import EOSState
 
