@@ -99,6 +99,22 @@ BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": be
 IMPLICIT = {name: _implicit(name) for name in ("speed_accuracy", "implicit_box", "morton")}
 
 
+def _wd_equilibrium() -> None:
+    from .white_dwarf import bench_wd_equilibrium
+
+    bench_wd_equilibrium()
+
+
+def _wd_accretion() -> None:
+    from .white_dwarf import bench_wd_accretion
+
+    bench_wd_accretion()
+
+
+IMPLICIT["wd_equilibrium"] = _wd_equilibrium
+IMPLICIT["wd_accretion"] = _wd_accretion
+
+
 def run_benchmarks(names: list[str]) -> int:
     """Run the named benchmarks; none named: the explicit-engine set (the implicit sweeps
     take tens of minutes and are named explicitly)."""

@@ -1,0 +1,135 @@
+"""White-dwarf equilibrium benchmark (issue 4, items 1-2; the seed's Figure 2).
+
+A relaxed white dwarf is evolved from rest for ``t_end`` (default 15 s, ~10 t_dyn at
+1.2 Msun) with the explicit KDK integrator and the implicit theta-method at Courant
+multiples K; each run must keep rho_c within 2 % of its start, E_kin <= 1e-3 |E_grav|
+and the energy drift <= 1e-3 |E_grav|.  Results: ``bench/results/wd/<label>/`` (run
+files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
+``wd_energies.png`` (energies against time) and ``wd_timestep.png`` (dt / dt_Courant).
+
+  isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
+  ISFAA_WD_N=2000 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium
+"""
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import numpy as np
+
+RESULTS = Path("bench/results")
+TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
+COLUMNS = ("label", "integrator", "K", "status", "reason", "steps", "wall_time", "mean_newton_iterations",
+           "rejected_steps", "mean_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances")
+
+
+def _settings() -> tuple[dict, list[float]]:
+    n = int(float(os.environ.get("ISFAA_WD_N", "10000")))
+    ks = [float(k) for k in os.environ.get("ISFAA_WD_K", "1,10,100,1000").split(",") if k]
+    base = {"n": n, "mass": 1.2, "t_end": float(os.environ.get("ISFAA_WD_T_END", "15")), "snap_dt": 1.5}
+    if os.environ.get("ISFAA_WD_GRAVITY"):
+        base["gravity"] = os.environ["ISFAA_WD_GRAVITY"]
+    return base, ks
+
+
+def _run(label: str, sets: dict) -> dict:
+    from ..run.runner import plan_run, run_simulation
+
+    out = RESULTS / "wd" / label
+    job = plan_run("white_dwarf", [sets], out, force=True)
+    rec = run_simulation(job, force=True, quiet=True)
+    row = {"label": label, "integrator": sets.get("integrator", "explicit"), "K": sets.get("courant_multiple", ""),
+           "status": rec.meta["status"], "reason": rec.meta["status_reason"], **rec.summary}
+    row["holds_tolerances"] = all(np.isfinite(row.get(k, np.nan)) and row.get(k, np.inf) <= tol
+                                  for k, tol in TOLERANCES.items())
+    return row
+
+
+def bench_wd_equilibrium() -> None:
+    base, ks = _settings()
+    runs = [("explicit", dict(base))]
+    runs += [(f"implicit_K{k:g}", {**base, "integrator": "implicit", "courant_multiple": k}) for k in ks]
+    rows = []
+    for label, sets in runs:
+        row = _run(label, sets)
+        rows.append(row)
+        print(f"wd n={base['n']} {label}: {row['status']} wall {row['wall_time']:.1f} s, {row['steps']} steps, "
+              f"rho_c change {row.get('rho_c_max_rel_change', np.nan):.2e}, E_kin/|E_grav| "
+              f"{row.get('e_kin_max_over_e_grav', np.nan):.2e}, drift {row.get('energy_drift_over_e_grav', np.nan):.2e}"
+              f" -> {'holds' if row['holds_tolerances'] else 'misses'} the tolerances", flush=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RESULTS / "wd_equilibrium.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    explicit = rows[0]["wall_time"]
+    good = [r for r in rows[1:] if r["holds_tolerances"]]
+    if good:
+        best = max(good, key=lambda r: float(r["K"]))
+        print(f"largest K holding the tolerances: {best['K']:g}, wall {best['wall_time']:.1f} s = "
+              f"x{explicit / best['wall_time']:.2f} the explicit speed")
+    else:
+        print("no implicit K held the tolerances")
+    plot_runs([r["label"] for r in rows])
+
+
+def plot_runs(labels: list[str]) -> None:
+    """Seed Figure 2: energies and dt / dt_Courant against time for the runs ``labels``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ..run.runfile import read_run
+
+    fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig2, ax2 = plt.subplots(figsize=(7, 3.5))
+    for label in labels:
+        s = read_run(RESULTS / "wd" / label).arrays()
+        e_grav0 = abs(s["e_pot"][0])
+        axes[0].plot(s["t"], s["e_kin"] / e_grav0, label=label)
+        axes[1].plot(s["t"], (s["e_tot"] - s["e_tot"][0]) / e_grav0, label=label)
+        ax2.plot(s["t"][1:], s["dt_over_dt_courant"][1:], ".-", ms=3, label=label)
+    axes[0].set_ylabel("E_kin / |E_grav(0)|")
+    axes[0].set_yscale("log")
+    axes[1].set_ylabel("(E_tot - E_tot(0)) / |E_grav(0)|")
+    axes[1].set_xlabel("t [s]")
+    axes[0].legend(fontsize=7)
+    ax2.set_yscale("log")
+    ax2.set_xlabel("t [s]")
+    ax2.set_ylabel("dt / dt_Courant")
+    ax2.legend(fontsize=7)
+    for f, name in ((fig, "wd_energies.png"), (fig2, "wd_timestep.png")):
+        f.tight_layout()
+        f.savefig(RESULTS / name, dpi=120)
+        plt.close(f)
+
+
+def bench_wd_accretion() -> None:
+    """Issue 4 item 4: rho_c and T_c against Mdot at a large acceleration factor; the
+    mass budget closes; nothing blows up.  ISFAA_WD_N (default 2000) particles."""
+    from ..run.runner import plan_run, run_simulation
+
+    n = int(float(os.environ.get("ISFAA_WD_N", "2000")))
+    rows = []
+    for mdot in (0.0, 1e-7, 3e-7, 1e-6):
+        sets = {"n": n, "mass": 1.2, "mdot": mdot, "acceleration": 1e11, "t_end": 15.0, "snap_dt": 5.0}
+        out = RESULTS / "wd_accretion" / f"mdot{mdot:g}"
+        rec = run_simulation(plan_run("wd_accretion", [sets], out, force=True), force=True, quiet=True)
+        s = rec.summary
+        rows.append({"mdot": mdot, "status": rec.meta["status"], **s})
+        print(f"wd_accretion n={n} mdot={mdot:g} Msun/yr x 1e11 ({s.get('accreted_mass_msun', np.nan):.3g} Msun in "
+              f"{s.get('physical_time_yr', np.nan):.3g} yr): {rec.meta['status']}, rho_c x"
+              f"{s.get('rho_c_final_over_initial', np.nan):.4f}, T_c x{s.get('T_c_final_over_initial', np.nan):.4f}, "
+              f"mass budget {s.get('mass_budget_max_error', np.nan):.1e}, wall {s['wall_time']:.0f} s", flush=True)
+    rho = [r.get("rho_c_final_over_initial", np.nan) for r in rows]
+    tc = [r.get("T_c_final_over_initial", np.nan) for r in rows]
+    print(f"rho_c monotonic in Mdot: {bool(np.all(np.diff(rho) > 0))}; T_c monotonic: {bool(np.all(np.diff(tc) > 0))}")
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    cols = ("mdot", "status", "accreted_mass_msun", "physical_time_yr", "rho_c_final_over_initial",
+            "T_c_final_over_initial", "mass_budget_max_error", "e_kin_max_over_e_grav", "wall_time")
+    with open(RESULTS / "wd_accretion.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, cols, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
