@@ -36,13 +36,35 @@ def _lookup_hermite(table, slope, q, q_max):
             + (-2 * t3 + 3 * t2) * table[k + 1] + (t3 - t2) * step * slope[k + 1])
 
 
+@nb.njit(cache=True, inline="always")
+def softened_pair(r2, e, dim, force_tab, pot_tab, pot_slope, q_max):
+    """Softened pair factors ``(f, p)`` at squared separation ``r2`` and softening ``e``:
+    a_i -= G m_j f dx_ij and phi_i += G m_j p.  3D: f = 1/r^3, p = -1/r for q = r/e >= q_max,
+    else f = [M(q)/q^3]/e^3, p = -Phi(q)/e.  2D: f = 2/r^2, p = 2 ln r, else
+    f = 2 [M(q)/q^2]/e^2, p = 2 (ln e + Psi(q)).  Shared by every gravity solver."""
+    r = np.sqrt(r2)
+    q = r / e
+    if dim == 3:
+        if q >= q_max:
+            return 1.0 / (r2 * r), -1.0 / r
+        return (_lookup(force_tab, q, q_max) / (e * e * e),
+                -_lookup_hermite(pot_tab, pot_slope, q, q_max) / e)
+    if q >= q_max:
+        return 2.0 / r2, 2.0 * np.log(r)
+    return (2.0 * _lookup(force_tab, q, q_max) / (e * e),
+            2.0 * (np.log(e) + _lookup_hermite(pot_tab, pot_slope, q, q_max)))
+
+
 @nb.njit(cache=True, parallel=True)
-def direct_sum(pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, q_max):
-    """Accelerations and potentials by direct summation (2D: line masses; 3D: points)."""
+def direct_sum_at(targets, pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, q_max):
+    """Accelerations and potentials at the particles ``targets`` due to all particles
+    (direct summation; 2D: line masses, 3D: points)."""
     n, dim = pos.shape
-    acc = np.zeros((n, dim))
-    phi = np.zeros(n)
-    for i in nb.prange(n):
+    nt = targets.size
+    acc = np.zeros((nt, dim))
+    phi = np.zeros(nt)
+    for t in nb.prange(nt):
+        i = targets[t]
         dx = np.empty(dim)
         p_i = 0.0
         for j in range(n):
@@ -52,27 +74,18 @@ def direct_sum(pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, 
             for a in range(dim):
                 dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
                 r2 += dx[a] * dx[a]
-            e = 0.5 * (eps[i] + eps[j])
-            r = np.sqrt(r2)
-            q = r / e
-            if dim == 3:
-                if q >= q_max:
-                    f = 1.0 / (r2 * r)
-                    p_i -= mass[j] / r
-                else:
-                    f = _lookup(force_tab, q, q_max) / (e * e * e)
-                    p_i -= mass[j] * _lookup_hermite(pot_tab, pot_slope, q, q_max) / e
-            else:
-                if q >= q_max:
-                    f = 2.0 / r2
-                    p_i += 2.0 * mass[j] * np.log(r)
-                else:
-                    f = 2.0 * _lookup(force_tab, q, q_max) / (e * e)
-                    p_i += 2.0 * mass[j] * (np.log(e) + _lookup_hermite(pot_tab, pot_slope, q, q_max))
+            f, p = softened_pair(r2, 0.5 * (eps[i] + eps[j]), dim, force_tab, pot_tab, pot_slope, q_max)
+            p_i += mass[j] * p
             for a in range(dim):
-                acc[i, a] -= g_const * mass[j] * f * dx[a]
-        phi[i] = g_const * p_i
+                acc[t, a] -= g_const * mass[j] * f * dx[a]
+        phi[t] = g_const * p_i
     return acc, phi
+
+
+def direct_sum(pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, q_max):
+    """Accelerations and potentials of every particle by direct summation."""
+    targets = np.arange(pos.shape[0], dtype=np.int64)
+    return direct_sum_at(targets, pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, q_max)
 
 
 @nb.njit(cache=True, inline="always")
@@ -123,8 +136,9 @@ def near_field_jacobian(pos, mass, eps, offsets, indices, periods, g_const, forc
 
 
 @dataclass(frozen=True)
-class DirectGravity:
-    """Softened Newtonian gravity by direct summation (3D), or of infinite lines (2D).
+class SoftenedGravity:
+    """What every gravity solver shares: the softening convention, ``add`` and the
+    near-field Jacobian.  Subclasses provide ``accelerations(pos, mass, eps, periods)``.
 
     ``softening``: None = adaptive (eps_i = h_i, kernel-consistent), else a fixed length.
     """
@@ -132,20 +146,20 @@ class DirectGravity:
     kernel: Kernel
     g_const: float = 1.0
     softening: float | None = None
-    name: str = "gravity"
 
     def __post_init__(self) -> None:
         softening_table(self.kernel)  # validates the dimension, builds the table once
 
     def accelerations(self, pos, mass, eps, periods):
-        tab = softening_table(self.kernel)
-        return direct_sum(pos, mass, eps, periods, self.g_const, tab.force, tab.potential,
-                          tab.potential_slope, tab.q_max)
+        raise NotImplementedError
+
+    def softening_lengths(self, p) -> np.ndarray:
+        """eps_i per particle: h_i (adaptive) or the fixed length."""
+        return p.h if self.softening is None else np.full(p.n, self.softening)
 
     def add(self, ctx, rates) -> None:
         p = ctx.particles
-        eps = p.h if self.softening is None else np.full(p.n, self.softening)
-        acc, phi = self.accelerations(p.pos, p.mass, eps, ctx.periods)
+        acc, phi = self.accelerations(p.pos, p.mass, self.softening_lengths(p), ctx.periods)
         rates.acc += acc
         rates.potential[:] = phi
 
@@ -154,6 +168,29 @@ class DirectGravity:
         to the residual (inexact Newton) or to the Newton-Krylov solver."""
         p = ctx.particles
         tab = softening_table(self.kernel)
-        eps = p.h if self.softening is None else np.full(p.n, self.softening)
-        near_field_jacobian(p.pos, p.mass, eps, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
-                            tab.force, tab.q_max, dxdv, jac.blocks, jac.diag_slot, jac.pair_slot)
+        near_field_jacobian(p.pos, p.mass, self.softening_lengths(p), ctx.offsets, ctx.indices,
+                            ctx.periods, self.g_const, tab.force, tab.q_max, dxdv, jac.blocks,
+                            jac.diag_slot, jac.pair_slot)
+
+
+@dataclass(frozen=True)
+class DirectGravity(SoftenedGravity):
+    """Softened Newtonian gravity by direct summation (3D), or of infinite lines (2D).
+
+    ``softening``: None = adaptive (eps_i = h_i, kernel-consistent), else a fixed length.
+    Periodic axes use the nearest image only (no Ewald sum).
+    """
+
+    name: str = "gravity"
+
+    def accelerations(self, pos, mass, eps, periods):
+        """(acc, phi) of every particle: O(N^2) pairs."""
+        tab = softening_table(self.kernel)
+        return direct_sum(pos, mass, eps, periods, self.g_const, tab.force, tab.potential,
+                          tab.potential_slope, tab.q_max)
+
+    def accelerations_at(self, targets, pos, mass, eps, periods):
+        """(acc, phi) at the particles ``targets`` only (reference values for a subsample)."""
+        tab = softening_table(self.kernel)
+        return direct_sum_at(np.asarray(targets, dtype=np.int64), pos, mass, eps, periods,
+                             self.g_const, tab.force, tab.potential, tab.potential_slope, tab.q_max)

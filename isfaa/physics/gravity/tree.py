@@ -1,0 +1,88 @@
+"""Barnes-Hut tree gravity (3D): O(N log N) drop-in replacement for ``DirectGravity``.
+
+Octree in Morton order with monopole + quadrupole moments (``tree_build``), Barnes'
+modified geometric opening criterion d > s/theta + delta, nodes inside the softening range
+opened and their leaves summed pair by pair with the direct solver's softened pair law
+(``tree_walk``).  References: Barnes & Hut 1986, Nature 324, 446 (algorithm); Springel
+2005, MNRAS 364, 1105 (GADGET-2: softened leaves, stack-free walk, opening of nodes
+within the softening); Barnes 1994 (offset-corrected criterion).
+
+The softening convention (eps_ij = (eps_i + eps_j)/2, kernel-consistent force of
+``softening.py``), ``add`` and the near-field Jacobian are those of ``DirectGravity``
+(shared base ``SoftenedGravity``), so theta -> 0 reproduces direct summation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from .direct import SoftenedGravity
+from .softening import softening_table
+from .tree_build import Octree, build_octree
+from .tree_walk import group_walk, target_groups, tree_walk
+
+DEFAULT_OPENING_ANGLE = 0.5
+DEFAULT_LEAF_SIZE = 8
+DEFAULT_GROUP_SIZE = 32
+
+
+@dataclass(frozen=True)
+class TreeGravity(SoftenedGravity):
+    """Softened Newtonian gravity of point masses by a Barnes-Hut octree (3D, open boundaries).
+
+    ``opening_angle`` theta: a node of size s (longest side of its particles' bounding box)
+    whose centre of mass is offset by delta from the box centre is used as a multipole when
+    its distance d > s/theta + delta; theta = 0 opens every node (direct sum).
+    ``leaf_size``: particles per leaf (summed pair by pair when the leaf is opened).
+    """
+
+    opening_angle: float = DEFAULT_OPENING_ANGLE
+    leaf_size: int = DEFAULT_LEAF_SIZE
+    group_size: int = DEFAULT_GROUP_SIZE
+    name: str = "gravity"
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.kernel.dim != 3:
+            raise ValueError(f"TreeGravity is 3D only, the kernel is {self.kernel.dim}D; "
+                             "use DirectGravity (make_gravity('direct', ...)) in 2D")
+        if not (math.isfinite(self.opening_angle) and self.opening_angle >= 0.0):
+            raise ValueError(f"opening_angle must be finite and >= 0, got {self.opening_angle}")
+        if int(self.leaf_size) != self.leaf_size or self.leaf_size < 1:
+            raise ValueError(f"leaf_size must be a positive integer, got {self.leaf_size}")
+
+    def build(self, pos, mass, eps) -> Octree:
+        """The octree of the particles (Morton order, moments, opening radii)."""
+        pos = np.asarray(pos, dtype=np.float64)
+        if pos.ndim != 2 or pos.shape[1] != 3:
+            raise ValueError(f"TreeGravity needs (N, 3) positions, got shape {pos.shape}")
+        if not np.all(np.isfinite(pos)):
+            raise ValueError("TreeGravity: non-finite particle positions")
+        return build_octree(pos, np.asarray(mass, dtype=np.float64), np.asarray(eps, dtype=np.float64),
+                            self.opening_angle, self.leaf_size)
+
+    def accelerations(self, pos, mass, eps, periods):
+        """(acc, phi) of every particle, same conventions as ``DirectGravity.accelerations``."""
+        if np.any(np.asarray(periods) != 0.0):
+            raise ValueError("TreeGravity supports open boundaries only (periods must be 0); "
+                             "use DirectGravity (nearest-image) for periodic axes")
+        n = len(pos)
+        if n == 0:
+            return np.zeros((0, 3)), np.zeros(0)
+        return self.walk(self.build(pos, mass, eps))
+
+    def walk(self, tree: Octree):
+        """(acc, phi) of the tree's particles, in their original order."""
+        tab = softening_table(self.kernel)
+        if self.group_size > 1:
+            groups = target_groups(tree.start, tree.end, tree.next, int(self.group_size))
+            with numba.parallel_chunksize(1):  # blocks of groups handed out one at a time
+                return group_walk(tree.pos, tree.mass, tree.eps, tree.order, tree.nodes,
+                                  tree.start, tree.end, tree.next, tree.leaf, groups, self.g_const,
+                                  tab.force, tab.potential, tab.potential_slope, tab.q_max)
+        return tree_walk(tree.pos, tree.mass, tree.eps, tree.order, tree.nodes, tree.start, tree.end,
+                         tree.next, tree.leaf, self.g_const, tab.force, tab.potential,
+                         tab.potential_slope, tab.q_max)

@@ -1,0 +1,155 @@
+"""Barnes-Hut tree gravity against direct summation (3D)."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from isfaa.kernels import get_kernel
+from isfaa.physics.gravity import (DEFAULT_OPENING_ANGLE, DirectGravity, SoftenedGravity,
+                                   TreeGravity, make_gravity)
+
+KERNEL = get_kernel("cubic_spline", 3)
+N = 3000
+
+
+def uniform_sphere(n, seed):
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    return d * (rng.random(n) ** (1.0 / 3.0))[:, None]
+
+
+def plummer_sphere(n, seed):
+    """Plummer (1911) sphere, scale 1, truncated at 99 % of the mass (r < 8.6)."""
+    rng = np.random.default_rng(seed)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    u = rng.uniform(0.0, 0.99, n)
+    return d * (1.0 / np.sqrt(u ** (-2.0 / 3.0) - 1.0))[:, None]
+
+
+def rms_rel(a, ref):
+    return np.sqrt(np.mean(np.sum((a - ref) ** 2, axis=1) / np.sum(ref**2, axis=1)))
+
+
+@pytest.fixture(scope="module", params=["uniform", "plummer"])
+def cloud(request):
+    make = uniform_sphere if request.param == "uniform" else plummer_sphere
+    pos = make(N, 3)
+    rng = np.random.default_rng(4)
+    mass = rng.uniform(0.5, 1.5, N) / N
+    eps = rng.uniform(0.01, 0.03, N)  # variable softening, symmetrised per pair
+    acc, phi = DirectGravity(KERNEL, 1.3).accelerations(pos, mass, eps, np.zeros(3))
+    return SimpleNamespace(name=request.param, pos=pos, mass=mass, eps=eps, acc=acc, phi=phi)
+
+
+def test_default_angle_rms_error(cloud):
+    acc, _ = TreeGravity(KERNEL, 1.3).accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
+    # the solver's target, rms 1e-3 at the default angle; measured at N = 3000 (these
+    # seeds) ~6e-4 uniform, ~4e-4 Plummer, and lower at N = 1e5 (bench: isfaa bench tree)
+    assert rms_rel(acc, cloud.acc) < 1e-3
+
+
+@pytest.mark.parametrize("group_size", [1, 32])
+def test_error_decreases_with_angle(cloud, group_size):
+    errs = [rms_rel(TreeGravity(KERNEL, 1.3, None, th, group_size=group_size)
+                    .accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))[0], cloud.acc)
+            for th in (0.8, 0.5, 0.3)]
+    # quadrupole truncation error ~ theta^3 or faster: at least x1.5 per step
+    assert errs[0] > 1.5 * errs[1] > 2.25 * errs[2]
+    assert errs[2] < 5e-4
+
+
+@pytest.mark.parametrize("theta", [0.0, 1e-6])
+@pytest.mark.parametrize("group_size", [1, 32])
+def test_small_angle_is_direct_sum(cloud, theta, group_size):
+    acc, phi = TreeGravity(KERNEL, 1.3, None, theta, group_size=group_size).accelerations(
+        cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
+    # every node opened: the same softened pair sums in another order (round-off, 2e-15
+    # measured; 1e-10 leaves room for fastmath reassociation)
+    assert rms_rel(acc, cloud.acc) < 1e-10
+    np.testing.assert_allclose(phi, cloud.phi, rtol=1e-10)
+
+
+def test_potential_matches_direct(cloud):
+    _, phi = TreeGravity(KERNEL, 1.3).accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
+    # phi is one order smoother than the force (multipole error ~ theta^3 |phi| vs
+    # theta^3 |a| r_node/d); measured rms ~5e-5 relative, max < 1e-3
+    rel = np.abs(phi / cloud.phi - 1.0)
+    assert np.sqrt(np.mean(rel**2)) < 2e-4
+    assert rel.max() < 3e-3
+
+
+def test_momentum_is_conserved_to_truncation_level(cloud):
+    acc, _ = TreeGravity(KERNEL, 1.3).accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
+    ma = cloud.mass[:, None] * acc
+    # multipole forces are not pairwise antisymmetric: sum m a = sum m (a - a_direct)
+    # (the direct sum is 0 to round-off), bounded by the mean relative force error
+    # (<= rms <~ 1e-3) times sum |m a|; errors of many targets partly cancel, measured ~1e-5
+    assert np.abs(ma.sum(axis=0)).max() < 1e-4 * np.abs(ma).sum()
+
+
+def test_massless_probes_and_coincident_particles():
+    pos = uniform_sphere(500, 7)
+    pos[10] = pos[11]  # coincident pair: softened, finite, no direction
+    mass = np.full(500, 1.0 / 500)
+    mass[:50] = 0.0  # massless probes feel but do not source gravity
+    eps = np.full(500, 0.05)
+    ref = DirectGravity(KERNEL).accelerations(pos, mass, eps, np.zeros(3))
+    tree = TreeGravity(KERNEL, opening_angle=1e-6).accelerations(pos, mass, eps, np.zeros(3))
+    np.testing.assert_allclose(tree[0], ref[0], rtol=0, atol=1e-12 * np.abs(ref[0]).max())
+    np.testing.assert_allclose(tree[1], ref[1], rtol=1e-12)
+    one = TreeGravity(KERNEL).accelerations(pos[:1], mass[:1], eps[:1], np.zeros(3))
+    assert np.all(one[0] == 0.0) and np.all(one[1] == 0.0)
+
+
+def test_add_and_jacobian_are_the_direct_ones():
+    assert TreeGravity.add is DirectGravity.add is SoftenedGravity.add
+    assert TreeGravity.add_jacobian is DirectGravity.add_jacobian
+    n = 400
+    p = SimpleNamespace(pos=uniform_sphere(n, 2), mass=np.full(n, 1.0 / n), h=np.full(n, 0.1), n=n)
+    ctx = SimpleNamespace(particles=p, periods=np.zeros(3))
+    out = {}
+    for name, grav in (("direct", DirectGravity(KERNEL)), ("tree", TreeGravity(KERNEL, 1.0, None, 1e-6))):
+        rates = SimpleNamespace(acc=np.ones((n, 3)), potential=np.zeros(n))
+        grav.add(ctx, rates)
+        out[name] = rates
+    np.testing.assert_allclose(out["tree"].acc, out["direct"].acc, rtol=1e-12)
+    np.testing.assert_allclose(out["tree"].potential, out["direct"].potential, rtol=1e-12)
+
+
+def test_unsupported_options_raise():
+    pos = uniform_sphere(50, 1)
+    m, eps = np.ones(50), np.full(50, 0.1)
+    with pytest.raises(ValueError, match="open boundaries"):
+        TreeGravity(KERNEL).accelerations(pos, m, eps, np.array([1.0, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="3D only"):
+        TreeGravity(get_kernel("cubic_spline", 2))
+    with pytest.raises(ValueError, match="2D and 3D"):
+        TreeGravity(get_kernel("cubic_spline", 1))
+    with pytest.raises(ValueError, match="opening_angle"):
+        TreeGravity(KERNEL, opening_angle=-0.1)
+    with pytest.raises(ValueError, match="leaf_size"):
+        TreeGravity(KERNEL, leaf_size=0)
+    with pytest.raises(ValueError, match=r"\(N, 3\)"):
+        TreeGravity(KERNEL).accelerations(pos[:, :2], m, eps, np.zeros(2))
+    bad = pos.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(ValueError, match="non-finite"):
+        TreeGravity(KERNEL).accelerations(bad, m, eps, np.zeros(3))
+
+
+def test_factory():
+    d = make_gravity("direct", KERNEL, 2.0, 0.1, 0.3)
+    assert type(d) is DirectGravity and (d.g_const, d.softening) == (2.0, 0.1)
+    t = make_gravity("tree", KERNEL, 2.0, None, 0.3)
+    assert type(t) is TreeGravity and (t.g_const, t.softening, t.opening_angle) == (2.0, None, 0.3)
+    assert make_gravity("tree", KERNEL).opening_angle == DEFAULT_OPENING_ANGLE
+    k2 = get_kernel("wendland_c2", 2)
+    with pytest.raises(ValueError, match="3D only"):
+        make_gravity("tree", k2)
+    assert type(make_gravity("tree", k2, fallback_to_direct=True)) is DirectGravity
+    with pytest.raises(ValueError, match="'direct', 'tree'"):
+        make_gravity("fmm", KERNEL)
