@@ -95,7 +95,14 @@ def _implicit(name):
     return run
 
 
-BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": bench_primitives}
+def bench_tree() -> None:
+    from .tree import bench_tree as run
+
+    run()
+
+
+BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": bench_primitives,
+              "tree": bench_tree}
 IMPLICIT = {name: _implicit(name) for name in ("speed_accuracy", "implicit_box", "morton")}
 
 

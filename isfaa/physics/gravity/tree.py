@@ -78,7 +78,7 @@ class TreeGravity(SoftenedGravity):
         """(acc, phi) of the tree's particles, in their original order."""
         tab = softening_table(self.kernel)
         if self.group_size > 1:
-            groups = target_groups(tree.start, tree.end, tree.next, int(self.group_size))
+            groups = target_groups(tree.pos.shape[0], int(self.group_size))
             with numba.parallel_chunksize(1):  # blocks of groups handed out one at a time
                 return group_walk(tree.pos, tree.mass, tree.eps, tree.order, tree.nodes,
                                   tree.start, tree.end, tree.next, tree.leaf, groups, self.g_const,

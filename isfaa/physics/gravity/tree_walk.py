@@ -98,25 +98,13 @@ def tree_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
     return acc, phi
 
 
-@nb.njit(cache=True)
-def target_groups(start, end, nxt, group_size):
-    """Pre-order indices of the largest nodes holding <= group_size particles: they
-    partition the particles into Morton-contiguous groups that share one walk."""
-    n_nodes = start.size
-    groups = np.empty(n_nodes, np.int64)
-    count = 0
-    k = 0
-    while k < n_nodes:
-        if end[k] - start[k] <= group_size:
-            groups[count] = k
-            count += 1
-            k = nxt[k]
-        else:
-            k += 1
-    return groups[:count].copy()
+def target_groups(n, group_size):
+    """Boundaries of the target groups: runs of ``group_size`` consecutive particles in
+    Morton order (spatially compact), which share one walk."""
+    return np.append(np.arange(0, n, group_size, dtype=np.int64), np.int64(n))
 
 
-@nb.njit(cache=True, parallel=True, fastmath=True)
+@nb.njit(cache=True, parallel=True, fastmath=True, error_model="numpy")
 def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_const,
                force_tab, pot_tab, pot_slope, q_max):
     """(acc, phi) at every particle, one walk per target group (results in original order).
@@ -125,35 +113,43 @@ def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_co
     the group's bounding box to the node's centre of mass must exceed r_open, and the
     distance between the two boxes the softened range q_max (eps_max,g + eps_max,n)/2 -
     stricter than per target, so every target of the group sees an admissible node.  The
-    accepted nodes and the particles of the opened leaves are gathered into contiguous
-    interaction lists, then summed for each target of the group.
+    walk gathers three contiguous (structure-of-arrays) interaction lists: accepted
+    multipoles, particles of opened leaves that lie outside the softened range of the whole
+    group (point masses), and the remaining near particles (softened pair law); then each
+    target of the group sums them (the first two loops vectorise).
     """
     n = pos.shape[0]
     n_nodes = nodes.shape[0]
     acc = np.zeros((n, 3))
     phi = np.zeros(n)
-    n_chunks = min(N_CHUNKS, groups.size)
+    n_groups = groups.size - 1
+    n_chunks = min(N_CHUNKS, n_groups)
     for chunk in nb.prange(n_chunks):  # run under parallel_chunksize(1): dynamic hand-out
-        nl = np.empty((n_nodes, 10))  # interaction lists, reused over the chunk's groups
-        pl = np.empty((n, 5))
-        pidx = np.empty(n, np.int64)
-        for g in range(chunk * groups.size // n_chunks, (chunk + 1) * groups.size // n_chunks):
-            _walk_group(g, groups, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
-                        force_tab, pot_tab, pot_slope, q_max, nl, pl, pidx, acc, phi)
+        ml = np.empty((10, n_nodes))  # interaction lists, reused over the chunk's groups
+        pl = np.empty((4, n))
+        nl = np.empty((5, n))
+        nidx = np.empty(n, np.int64)
+        for g in range(chunk * n_groups // n_chunks, (chunk + 1) * n_groups // n_chunks):
+            _walk_group(groups[g], groups[g + 1], pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
+                        force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, acc, phi)
     return acc, phi
 
 
-@nb.njit(cache=True, fastmath=True)
-def _walk_group(g, groups, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
-                force_tab, pot_tab, pot_slope, q_max, nl, pl, pidx, acc, phi):
-    """Interaction lists of group g, then the sums for each of its targets."""
+@nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
+def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
+                force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, acc, phi):
+    """Interaction lists of the targets g0..g1-1, then the sums for each of them."""
     n_nodes = nodes.shape[0]
-    grow = nodes[groups[g]]
-    glox, gloy, gloz = grow[NODE_LO], grow[NODE_LO + 1], grow[NODE_LO + 2]
-    ghix, ghiy, ghiz = grow[NODE_HI], grow[NODE_HI + 1], grow[NODE_HI + 2]
-    geps = grow[NODE_EPS_MAX]
-    n_list = 0
-    p_list = 0
+    glox, gloy, gloz = pos[g0, 0], pos[g0, 1], pos[g0, 2]
+    ghix, ghiy, ghiz = glox, gloy, gloz
+    geps = 0.0
+    for t in range(g0, g1):  # the group's bounding box and largest softening
+        glox, gloy, gloz = min(glox, pos[t, 0]), min(gloy, pos[t, 1]), min(gloz, pos[t, 2])
+        ghix, ghiy, ghiz = max(ghix, pos[t, 0]), max(ghiy, pos[t, 1]), max(ghiz, pos[t, 2])
+        geps = max(geps, eps[t])
+    n_m = 0
+    n_p = 0
+    n_n = 0
     k = 0
     while k < n_nodes:
         row = nodes[k]
@@ -164,62 +160,78 @@ def _walk_group(g, groups, pos, mass, eps, order, nodes, start, end, nxt, leaf, 
         dx = max(glox - cx, 0.0, cx - ghix)
         dy = max(gloy - cy, 0.0, cy - ghiy)
         dz = max(gloz - cz, 0.0, cz - ghiz)
-        if dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]:
-            bx = max(row[NODE_LO] - ghix, 0.0, glox - row[NODE_HI])
-            by = max(row[NODE_LO + 1] - ghiy, 0.0, gloy - row[NODE_HI + 1])
-            bz = max(row[NODE_LO + 2] - ghiz, 0.0, gloz - row[NODE_HI + 2])
-            soft = 0.5 * q_max * (geps + row[NODE_EPS_MAX])
-            if bx * bx + by * by + bz * bz > soft * soft:
-                nl[n_list, 0], nl[n_list, 1], nl[n_list, 2] = cx, cy, cz
-                nl[n_list, 3] = row[NODE_MASS]
-                for c in range(6):
-                    nl[n_list, 4 + c] = row[NODE_Q + c]
-                n_list += 1
-                k = nxt[k]
-                continue
-        if leaf[k]:
-            for j in range(start[k], end[k]):
-                pl[p_list, 0], pl[p_list, 1], pl[p_list, 2] = pos[j, 0], pos[j, 1], pos[j, 2]
-                pl[p_list, 3] = mass[j]
-                pl[p_list, 4] = eps[j]
-                pidx[p_list] = j
-                p_list += 1
+        bx = max(row[NODE_LO] - ghix, 0.0, glox - row[NODE_HI])
+        by = max(row[NODE_LO + 1] - ghiy, 0.0, gloy - row[NODE_HI + 1])
+        bz = max(row[NODE_LO + 2] - ghiz, 0.0, gloz - row[NODE_HI + 2])
+        soft = 0.5 * q_max * (geps + row[NODE_EPS_MAX])
+        far = bx * bx + by * by + bz * bz > soft * soft  # no softened pair with the group
+        if far and dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]:
+            ml[0, n_m], ml[1, n_m], ml[2, n_m] = cx, cy, cz
+            ml[3, n_m] = row[NODE_MASS]
+            for c in range(6):
+                ml[4 + c, n_m] = row[NODE_Q + c]
+            n_m += 1
+            k = nxt[k]
+        elif leaf[k]:
+            if far:
+                for j in range(start[k], end[k]):
+                    pl[0, n_p], pl[1, n_p], pl[2, n_p] = pos[j, 0], pos[j, 1], pos[j, 2]
+                    pl[3, n_p] = mass[j]
+                    n_p += 1
+            else:
+                for j in range(start[k], end[k]):
+                    nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
+                    nl[3, n_n] = mass[j]
+                    nl[4, n_n] = eps[j]
+                    nidx[n_n] = j
+                    n_n += 1
             k = nxt[k]
         else:
             k += 1
-    gk = groups[g]
-    for t in range(start[gk], end[gk]):
+    for t in range(g0, g1):
         xi, yi, zi = pos[t, 0], pos[t, 1], pos[t, 2]
         ei = eps[t]
         ax = ay = az = 0.0
         pt = 0.0
-        for m in range(n_list):
-            dx = xi - nl[m, 0]
-            dy = yi - nl[m, 1]
-            dz = zi - nl[m, 2]
+        for m in range(n_m):  # multipoles
+            dx = xi - ml[0, m]
+            dy = yi - ml[1, m]
+            dz = zi - ml[2, m]
             rinv2 = 1.0 / (dx * dx + dy * dy + dz * dz)
             rinv = np.sqrt(rinv2)
             rinv3 = rinv * rinv2
             rinv5 = rinv3 * rinv2
-            qx = nl[m, 4] * dx + nl[m, 7] * dy + nl[m, 8] * dz
-            qy = nl[m, 7] * dx + nl[m, 5] * dy + nl[m, 9] * dz
-            qz = nl[m, 8] * dx + nl[m, 9] * dy + nl[m, 6] * dz
+            qx = ml[4, m] * dx + ml[7, m] * dy + ml[8, m] * dz
+            qy = ml[7, m] * dx + ml[5, m] * dy + ml[9, m] * dz
+            qz = ml[8, m] * dx + ml[9, m] * dy + ml[6, m] * dz
             rqr = dx * qx + dy * qy + dz * qz
-            mk = nl[m, 3]
+            mk = ml[3, m]
             pt -= mk * rinv + 0.5 * rqr * rinv5
             c = -mk * rinv3 - 2.5 * rqr * rinv5 * rinv2
             ax += c * dx + qx * rinv5
             ay += c * dy + qy * rinv5
             az += c * dz + qz * rinv5
-        for m in range(p_list):
-            if pidx[m] == t:
+        for m in range(n_p):  # Newtonian point masses
+            dx = xi - pl[0, m]
+            dy = yi - pl[1, m]
+            dz = zi - pl[2, m]
+            rinv2 = 1.0 / (dx * dx + dy * dy + dz * dz)
+            rinv = np.sqrt(rinv2)
+            mr = pl[3, m] * rinv
+            pt -= mr
+            c = mr * rinv2
+            ax -= c * dx
+            ay -= c * dy
+            az -= c * dz
+        for m in range(n_n):  # softened pairs
+            if nidx[m] == t:
                 continue
-            ux = xi - pl[m, 0]
-            uy = yi - pl[m, 1]
-            uz = zi - pl[m, 2]
-            f, p = softened_pair(ux * ux + uy * uy + uz * uz, 0.5 * (ei + pl[m, 4]), 3,
+            ux = xi - nl[0, m]
+            uy = yi - nl[1, m]
+            uz = zi - nl[2, m]
+            f, p = softened_pair(ux * ux + uy * uy + uz * uz, 0.5 * (ei + nl[4, m]), 3,
                                  force_tab, pot_tab, pot_slope, q_max)
-            mj = pl[m, 3]
+            mj = nl[3, m]
             pt += mj * p
             ax -= mj * f * ux
             ay -= mj * f * uy
