@@ -47,8 +47,9 @@ def cloud(request):
 
 def test_default_angle_rms_error(cloud):
     acc, _ = TreeGravity(KERNEL, 1.3).accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
-    # the solver's target, rms 1e-3 at the default angle; measured at N = 3000 (these
-    # seeds) ~6e-4 uniform, ~4e-4 Plummer, and lower at N = 1e5 (bench: isfaa bench tree)
+    # the solver's target, rms 1e-3 at the default angle (group walk); measured at
+    # N = 3000 with eps << spacing (the hardest case: almost unsoftened) 7.1e-4 uniform,
+    # 4.2e-4 Plummer; 4e-4 / 2e-4 at N = 1e5 with SPH-like softening (isfaa bench tree)
     assert rms_rel(acc, cloud.acc) < 1e-3
 
 
@@ -57,7 +58,8 @@ def test_error_decreases_with_angle(cloud, group_size):
     errs = [rms_rel(TreeGravity(KERNEL, 1.3, None, th, group_size=group_size)
                     .accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))[0], cloud.acc)
             for th in (0.8, 0.5, 0.3)]
-    # quadrupole truncation error ~ theta^3 or faster: at least x1.5 per step
+    # quadrupole truncation error ~ theta^3 or faster: at least x1.5 per step (measured
+    # x3-5); per-target walk (group_size 1) 9e-3, 2e-3, 4e-4, group walk 3e-3, 7e-4, 1.4e-4
     assert errs[0] > 1.5 * errs[1] > 2.25 * errs[2]
     assert errs[2] < 5e-4
 
@@ -75,11 +77,11 @@ def test_small_angle_is_direct_sum(cloud, theta, group_size):
 
 def test_potential_matches_direct(cloud):
     _, phi = TreeGravity(KERNEL, 1.3).accelerations(cloud.pos, cloud.mass, cloud.eps, np.zeros(3))
-    # phi is one order smoother than the force (multipole error ~ theta^3 |phi| vs
-    # theta^3 |a| r_node/d); measured rms ~5e-5 relative, max < 1e-3
+    # the first neglected (octupole) term is one power of s/d smaller relative to phi than
+    # to the force; measured rms 3.2e-5 / 2.0e-5, max 1.6e-4 / 1.1e-4 (uniform / Plummer)
     rel = np.abs(phi / cloud.phi - 1.0)
-    assert np.sqrt(np.mean(rel**2)) < 2e-4
-    assert rel.max() < 3e-3
+    assert np.sqrt(np.mean(rel**2)) < 1e-4
+    assert rel.max() < 1e-3
 
 
 def test_momentum_is_conserved_to_truncation_level(cloud):
@@ -87,7 +89,8 @@ def test_momentum_is_conserved_to_truncation_level(cloud):
     ma = cloud.mass[:, None] * acc
     # multipole forces are not pairwise antisymmetric: sum m a = sum m (a - a_direct)
     # (the direct sum is 0 to round-off), bounded by the mean relative force error
-    # (<= rms <~ 1e-3) times sum |m a|; errors of many targets partly cancel, measured ~1e-5
+    # (<= rms <~ 1e-3) times sum |m a|; errors of many targets partly cancel: measured
+    # 1.1e-5 (uniform), 5e-6 (Plummer)
     assert np.abs(ma.sum(axis=0)).max() < 1e-4 * np.abs(ma).sum()
 
 

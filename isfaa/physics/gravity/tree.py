@@ -26,7 +26,7 @@ from .tree_walk import group_walk, target_groups, tree_walk
 
 DEFAULT_OPENING_ANGLE = 0.5
 DEFAULT_LEAF_SIZE = 8
-DEFAULT_GROUP_SIZE = 32
+DEFAULT_GROUP_SIZE = 16
 
 
 @dataclass(frozen=True)
