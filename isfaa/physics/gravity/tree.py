@@ -3,9 +3,17 @@
 Octree in Morton order with monopole + quadrupole moments (``tree_build``), Barnes'
 modified geometric opening criterion d > s/theta + delta, nodes inside the softening range
 opened and their leaves summed pair by pair with the direct solver's softened pair law
-(``tree_walk``).  References: Barnes & Hut 1986, Nature 324, 446 (algorithm); Springel
-2005, MNRAS 364, 1105 (GADGET-2: softened leaves, stack-free walk, opening of nodes
-within the softening); Barnes 1994 (offset-corrected criterion).
+(``tree_walk``).  Targets are walked in groups of ``group_size`` Morton-consecutive
+particles that share one traversal and one interaction list, with the criterion applied to
+the group's bounding box (stricter than per target; the default angle 0.5 is calibrated
+for it: rms force error 4e-4 uniform / 2e-4 Plummer sphere at N = 1e5, 7e-4 / 4e-4 at
+N = 3000 with almost no softening; ``group_size=1`` walks each target alone and needs
+theta ~ 0.3 for the same accuracy).
+
+References: Barnes & Hut 1986, Nature 324, 446 (algorithm); Barnes 1990, J. Comput. Phys.
+87, 161 (grouped walks); Barnes 1994 (offset-corrected criterion); Springel 2005, MNRAS
+364, 1105 (GADGET-2: softened leaves, stack-free walk, opening of nodes within the
+softening).
 
 The softening convention (eps_ij = (eps_i + eps_j)/2, kernel-consistent force of
 ``softening.py``), ``add`` and the near-field Jacobian are those of ``DirectGravity``
@@ -37,6 +45,8 @@ class TreeGravity(SoftenedGravity):
     whose centre of mass is offset by delta from the box centre is used as a multipole when
     its distance d > s/theta + delta; theta = 0 opens every node (direct sum).
     ``leaf_size``: particles per leaf (summed pair by pair when the leaf is opened).
+    ``group_size``: targets sharing one walk (1 = per-target walk).
+    Open boundaries only: periodic ``periods`` raise (use DirectGravity's nearest image).
     """
 
     opening_angle: float = DEFAULT_OPENING_ANGLE
@@ -51,8 +61,10 @@ class TreeGravity(SoftenedGravity):
                              "use DirectGravity (make_gravity('direct', ...)) in 2D")
         if not (math.isfinite(self.opening_angle) and self.opening_angle >= 0.0):
             raise ValueError(f"opening_angle must be finite and >= 0, got {self.opening_angle}")
-        if int(self.leaf_size) != self.leaf_size or self.leaf_size < 1:
-            raise ValueError(f"leaf_size must be a positive integer, got {self.leaf_size}")
+        for attr in ("leaf_size", "group_size"):
+            value = getattr(self, attr)
+            if int(value) != value or value < 1:
+                raise ValueError(f"{attr} must be a positive integer, got {value}")
 
     def build(self, pos, mass, eps) -> Octree:
         """The octree of the particles (Morton order, moments, opening radii)."""

@@ -13,6 +13,9 @@ opening nodes within the softening, Springel 2005, MNRAS 364, 1105, sect. 3.1). 
 leaves are summed pair by pair with the same softened pair law as direct summation
 (``direct.softened_pair``, eps_ij = (eps_i + eps_j)/2); hence theta -> 0 reproduces the
 direct sum up to the order of summation.
+
+``tree_walk`` walks each target alone; ``group_walk`` (the default) shares one walk and
+one interaction list between groups of Morton-consecutive targets.
 """
 from __future__ import annotations
 
@@ -20,8 +23,6 @@ import numba as nb
 import numpy as np
 
 from .direct import softened_pair
-
-
 from .tree_build import (NODE_COM, NODE_EPS_MAX, NODE_HI, NODE_LO, NODE_MASS, NODE_Q,
                          NODE_ROPEN2)
 
@@ -130,8 +131,9 @@ def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_co
         nl = np.empty((5, n))
         nidx = np.empty(n, np.int64)
         for g in range(chunk * n_groups // n_chunks, (chunk + 1) * n_groups // n_chunks):
-            _walk_group(groups[g], groups[g + 1], pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
-                        force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, acc, phi)
+            _walk_group(groups[g], groups[g + 1], pos, mass, eps, order, nodes, start, end, nxt,
+                        leaf, g_const, force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx,
+                        acc, phi)
     return acc, phi
 
 
