@@ -138,6 +138,8 @@ def test_unsupported_options_raise():
         TreeGravity(KERNEL, leaf_size=0)
     with pytest.raises(ValueError, match=r"\(N, 3\)"):
         TreeGravity(KERNEL).accelerations(pos[:, :2], m, eps, np.zeros(2))
+    with pytest.raises(ValueError, match="positive"):
+        TreeGravity(KERNEL).accelerations(pos, m, np.zeros(50), np.zeros(3))
     bad = pos.copy()
     bad[3, 1] = np.nan
     with pytest.raises(ValueError, match="non-finite"):

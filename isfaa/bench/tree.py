@@ -65,7 +65,8 @@ def _pytreegrav():
 
 
 def bench_tree(sizes=SIZES, opening_angle: float | None = None) -> dict:
-    """Print one line per (distribution, N) and the fitted cost exponents; return the rows."""
+    """Print one line per (distribution, N) and the fitted cost exponents (least squares
+    of log time on log N); return the rows."""
     from ..kernels import get_kernel
     from ..physics.gravity import DirectGravity, TreeGravity
     from ..physics.gravity.tree import DEFAULT_OPENING_ANGLE
@@ -77,7 +78,7 @@ def bench_tree(sizes=SIZES, opening_angle: float | None = None) -> dict:
     rows = {}
     zero = np.zeros(3)
     for dist, make in (("uniform", uniform_sphere), ("plummer", plummer_sphere)):
-        times = []
+        times, cpus = [], []
         for n in sizes:
             pos = make(n)
             mass = np.full(n, 1.0 / n)
@@ -87,6 +88,7 @@ def bench_tree(sizes=SIZES, opening_angle: float | None = None) -> dict:
             wall, cpu, (acc, _) = best_time(lambda: tree.accelerations(pos, mass, eps, zero))
             err = rms_relative(acc[check], ref)
             times.append(wall)
+            cpus.append(cpu)
             line = (f"tree {dist:7s} N={n:>6d} theta={theta:.2f}: rms force error {err:.2e}, "
                     f"{wall:.3f} s wall ({cpu:.3f} s CPU)")
             row = {"rms": err, "wall": wall, "cpu": cpu}
@@ -103,9 +105,13 @@ def bench_tree(sizes=SIZES, opening_angle: float | None = None) -> dict:
                     row[label] = {"rms": perr, "wall": pw, "cpu": pc}
             print(line, flush=True)
             rows[(dist, n)] = row
-        slope = np.polyfit(np.log(sizes), np.log(times), 1)[0] if len(sizes) > 1 else np.nan
-        nlogn = np.polyfit(np.log(sizes), np.log(np.array(sizes) * np.log(sizes)), 1)[0]
-        print(f"tree {dist}: wall time ~ N^{slope:.2f} over N = {', '.join(map(str, sizes))} "
-              f"(N log N would give N^{nlogn:.2f}); timings on 2 shared cores, under load", flush=True)
+        logn = np.log(sizes)
+        slope = np.polyfit(logn, np.log(times), 1)[0]
+        cpu_slope = np.polyfit(logn, np.log(cpus), 1)[0]
+        nlogn = np.polyfit(logn, np.log(np.array(sizes) * logn), 1)[0]
+        print(f"tree {dist}: wall time ~ N^{slope:.2f}, CPU time ~ N^{cpu_slope:.2f} over N = "
+              f"{', '.join(map(str, sizes))} (N log N would give N^{nlogn:.2f}); timings on 2 "
+              "shared cores, under load", flush=True)
         rows[(dist, "exponent")] = slope
+        rows[(dist, "cpu_exponent")] = cpu_slope
     return rows

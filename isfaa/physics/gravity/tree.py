@@ -73,8 +73,11 @@ class TreeGravity(SoftenedGravity):
             raise ValueError(f"TreeGravity needs (N, 3) positions, got shape {pos.shape}")
         if not np.all(np.isfinite(pos)):
             raise ValueError("TreeGravity: non-finite particle positions")
-        return build_octree(pos, np.asarray(mass, dtype=np.float64), np.asarray(eps, dtype=np.float64),
-                            self.opening_angle, self.leaf_size)
+        eps = np.asarray(eps, dtype=np.float64)
+        if not np.all(eps > 0.0):
+            raise ValueError("TreeGravity: softening lengths must be positive")
+        return build_octree(pos, np.asarray(mass, dtype=np.float64), eps, self.opening_angle,
+                            self.leaf_size)
 
     def accelerations(self, pos, mass, eps, periods):
         """(acc, phi) of every particle, same conventions as ``DirectGravity.accelerations``."""
