@@ -137,3 +137,38 @@ def test_bad_accretion_input_exits_2(tmp_path, capsys):
     assert "accreted_composition" in capsys.readouterr().err
     assert main(["run", "wd_accretion", "--out", str(out), "--set", "mdot=-1"]) == 2
     assert not out.exists()
+
+
+def _run_wd(tmp_path, name, **sets):
+    from isfaa.run.runner import plan_run, run_simulation
+
+    rec = run_simulation(plan_run("white_dwarf", [sets], tmp_path / name, force=False), quiet=True)
+    assert rec.meta["status"] == "finished", rec.meta["status_reason"]
+    return rec
+
+
+# issue 4 item 1 tolerances: rho_c within 2 %, E_kin <= 1e-3 |E_grav|, energy drift <= 1e-3 |E_grav|
+EQUILIBRIUM = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
+
+
+def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path):
+    # 1.2 Msun C/O, 5e3 particles, explicit KDK from rest for 15 s (t_dyn = 1/sqrt(G rho_mean)
+    # ~1.4 s); the relaxation is part of the test (fresh cache) and must converge
+    rec = _run_wd(tmp_path, "explicit", n=5000, t_end=15.0, snap_dt=15.0)
+    s = rec.summary
+    assert s["dynamical_times"] >= 10.0
+    for key, tol in EQUILIBRIUM.items():
+        assert s[key] <= tol, (key, s[key])
+    assert s["relax_e_kin_ratio"] < 1e-4
+    # the particle star against its 1D model (GUIDE: 1.2 Msun -> R = 4165 km): the SPH
+    # surface sits inside the model radius by about a smoothing length, and 3 int P/rho dm
+    # balances E_grav (virial) to the discretisation error of ~60-neighbour SPH (a few %)
+    assert 0.8 < s["radius_99"] / s["model_radius"] < 1.0
+    assert abs(s["virial_ratio"] - 1.0) < 0.05
+    # the relaxed model is cached: a second build is read back, not relaxed again
+    from isfaa.params import resolve
+    from isfaa.scenes import get_scene
+
+    scene = get_scene("white_dwarf")
+    setup = scene.build(resolve(scene.params, [{"n": 5000}]))
+    assert setup.data["relax"]["from_cache"] == 1.0

@@ -14,7 +14,7 @@ from ..kernels.kernel import get_kernel
 from ..params import Param
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics
-from ..physics.gravity.direct import DirectGravity
+from ..physics.gravity import DEFAULT_OPENING_ANGLE, make_gravity
 from ..physics.terms import ArtificialViscosity, Continuity, PressureForce
 
 
@@ -76,5 +76,8 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     if "viscosity" in terms:
         pair_terms.append(ArtificialViscosity(values["alpha"], values["beta"], values["visc_eps"],
                                               values["balsara"]))
-    gravity = DirectGravity(kernel, g_const, softening) if "gravity" in terms else None
+    gravity = None
+    if "gravity" in terms:  # scenes without a ``gravity`` parameter sum directly
+        gravity = make_gravity(values.get("gravity", "direct"), kernel, g_const, softening,
+                               values.get("opening_angle", DEFAULT_OPENING_ANGLE))
     return Physics(kernel, domain.box_lengths(), eos, tuple(pair_terms), gravity, values["grad_h"])

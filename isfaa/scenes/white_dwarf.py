@@ -21,6 +21,7 @@ from ..params import Param, ParameterError
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
 from ..physics.eos.degenerate import DegenerateIdeal
+from ..physics.gravity import DEFAULT_OPENING_ANGLE
 from ..physics.eos.stellar import composition_from_spec
 from ..stars import cache
 from ..stars.hydrostatic import StarModel, model_of_mass
@@ -40,6 +41,10 @@ WHITE_DWARF_PARAMS = {
     "eos": Param("degenerate_ideal", str, "", "equation of state", choices=EOS_CHOICES),
     "softening": Param(None, float, "cm", "fixed gravitational softening (none = adaptive, h)",
                        positive=True, optional=True),
+    "gravity": Param("tree", str, "", "self-gravity solver: Barnes-Hut tree or direct summation",
+                     choices=("tree", "direct")),
+    "opening_angle": Param(DEFAULT_OPENING_ANGLE, float, "", "tree opening angle (rms force error "
+                           "<= 1e-3 at the default)", positive=True, maximum=1.5),
     "relax": Param(True, bool, "", "relax the particle star to SPH equilibrium (cached)"),
     "relax_tol": Param(1e-4, float, "", "relaxed when E_kin < relax_tol |E_grav|", positive=True),
     "t_end": Param(15.0, float, "s", "end time (~10 dynamical times at 1.2 Msun)", positive=True),
@@ -48,7 +53,7 @@ WHITE_DWARF_PARAMS = {
 
 # everything that changes the relaxed particle model (the cache key)
 MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "kernel", "eta", "alpha", "beta",
-              "visc_eps", "balsara", "grad_h", "softening", "relax_tol", "seed", "courant", "force_factor")
+              "visc_eps", "balsara", "grad_h", "softening", "gravity", "opening_angle", "relax_tol", "seed", "courant", "force_factor")
 
 
 @dataclass(frozen=True)
