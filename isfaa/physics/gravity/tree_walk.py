@@ -117,7 +117,8 @@ def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_co
     walk gathers three contiguous (structure-of-arrays) interaction lists: accepted
     multipoles, particles of opened leaves that lie outside the softened range of the whole
     group (point masses), and the remaining near particles (softened pair law); then each
-    target of the group sums them (the first two loops vectorise).
+    target of the group sums them (vectorised loops; near particles beyond q_max eps_ij of
+    the target are Newtonian, only the others go through the softened pair law).
     """
     n = pos.shape[0]
     n_nodes = nodes.shape[0]
@@ -130,16 +131,17 @@ def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_co
         pl = np.empty((4, n))
         nl = np.empty((5, n))
         nidx = np.empty(n, np.int64)
+        flag = np.empty(n, np.bool_)
         for g in range(chunk * n_groups // n_chunks, (chunk + 1) * n_groups // n_chunks):
             _walk_group(groups[g], groups[g + 1], pos, mass, eps, order, nodes, start, end, nxt,
                         leaf, g_const, force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx,
-                        acc, phi)
+                        flag, acc, phi)
     return acc, phi
 
 
 @nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
 def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
-                force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, acc, phi):
+                force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, flag, acc, phi):
     """Interaction lists of the targets g0..g1-1, then the sums for each of them."""
     n_nodes = nodes.shape[0]
     glox, gloy, gloz = pos[g0, 0], pos[g0, 1], pos[g0, 2]
@@ -225,8 +227,24 @@ def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_c
             ax -= c * dx
             ay -= c * dy
             az -= c * dz
+        for m in range(n_n):  # near particles outside q_max eps_ij of t: Newtonian (vectorised)
+            ux = xi - nl[0, m]
+            uy = yi - nl[1, m]
+            uz = zi - nl[2, m]
+            r2 = ux * ux + uy * uy + uz * uz
+            reach = 0.5 * q_max * (ei + nl[4, m])
+            newton = r2 >= reach * reach
+            flag[m] = not newton  # the rest (and t itself) go through softened_pair below
+            rinv2 = 1.0 / (r2 if newton else 1.0)
+            rinv = np.sqrt(rinv2)
+            mr = (nl[3, m] if newton else 0.0) * rinv
+            pt -= mr
+            c = mr * rinv2
+            ax -= c * ux
+            ay -= c * uy
+            az -= c * uz
         for m in range(n_n):  # softened pairs
-            if nidx[m] == t:
+            if not flag[m] or nidx[m] == t:
                 continue
             ux = xi - nl[0, m]
             uy = yi - nl[1, m]
