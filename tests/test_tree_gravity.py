@@ -158,3 +158,15 @@ def test_factory():
     assert type(make_gravity("tree", k2, fallback_to_direct=True)) is DirectGravity
     with pytest.raises(ValueError, match="'direct', 'tree'"):
         make_gravity("fmm", KERNEL)
+
+
+def test_scene_physics_picks_the_solver():
+    from isfaa.particles.particle_set import Domain
+    from isfaa.scenes.base import make_physics
+
+    values = {"kernel": "cubic_spline", "grad_h": True}
+    dom = Domain.open(3)
+    assert type(make_physics(values, 3, dom, ("gravity",)).gravity) is DirectGravity
+    tree = make_physics({**values, "gravity_solver": "tree", "opening_angle": 0.4}, 3, dom,
+                        ("gravity",), g_const=2.0, softening=0.1).gravity
+    assert type(tree) is TreeGravity and (tree.opening_angle, tree.g_const, tree.softening) == (0.4, 2.0, 0.1)

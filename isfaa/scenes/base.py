@@ -14,7 +14,7 @@ from ..kernels.kernel import get_kernel
 from ..params import Param
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics
-from ..physics.gravity.direct import DirectGravity
+from ..physics.gravity import DEFAULT_OPENING_ANGLE, make_gravity
 from ..physics.terms import ArtificialViscosity, Continuity, PressureForce
 
 
@@ -66,7 +66,10 @@ class Scene(ABC):
 
 def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[str, ...],
                  eos=None, g_const: float = 1.0, softening: float | None = None) -> Physics:
-    """Physics object with exactly the named terms switched on."""
+    """Physics object with exactly the named terms switched on.
+
+    Gravity is direct summation unless the scene declares the parameters
+    ``gravity_solver`` ("direct" | "tree") and ``opening_angle``."""
     kernel = get_kernel(values["kernel"], dim)
     pair_terms = []
     if "continuity" in terms:
@@ -76,5 +79,8 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     if "viscosity" in terms:
         pair_terms.append(ArtificialViscosity(values["alpha"], values["beta"], values["visc_eps"],
                                               values["balsara"]))
-    gravity = DirectGravity(kernel, g_const, softening) if "gravity" in terms else None
+    gravity = None
+    if "gravity" in terms:
+        gravity = make_gravity(values.get("gravity_solver", "direct"), kernel, g_const, softening,
+                               values.get("opening_angle", DEFAULT_OPENING_ANGLE))
     return Physics(kernel, domain.box_lengths(), eos, tuple(pair_terms), gravity, values["grad_h"])
