@@ -66,7 +66,10 @@ class Scene(ABC):
 
 def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[str, ...],
                  eos=None, g_const: float = 1.0, softening: float | None = None) -> Physics:
-    """Physics object with exactly the named terms switched on."""
+    """Physics object with exactly the named terms switched on.
+
+    Gravity is direct summation unless the scene declares the parameters
+    ``gravity_solver`` ("direct" | "tree") and ``opening_angle``."""
     kernel = get_kernel(values["kernel"], dim)
     pair_terms = []
     if "continuity" in terms:
