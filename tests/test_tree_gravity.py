@@ -167,6 +167,6 @@ def test_scene_physics_picks_the_solver():
     values = {"kernel": "cubic_spline", "grad_h": True}
     dom = Domain.open(3)
     assert type(make_physics(values, 3, dom, ("gravity",)).gravity) is DirectGravity
-    tree = make_physics({**values, "gravity_solver": "tree", "opening_angle": 0.4}, 3, dom,
+    tree = make_physics({**values, "gravity": "tree", "opening_angle": 0.4}, 3, dom,
                         ("gravity",), g_const=2.0, softening=0.1).gravity
     assert type(tree) is TreeGravity and (tree.opening_angle, tree.g_const, tree.softening) == (0.4, 2.0, 0.1)

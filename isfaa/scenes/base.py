@@ -69,7 +69,7 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     """Physics object with exactly the named terms switched on.
 
     Gravity is direct summation unless the scene declares the parameters
-    ``gravity_solver`` ("direct" | "tree") and ``opening_angle``."""
+    ``gravity`` ("direct" | "tree") and ``opening_angle``."""
     kernel = get_kernel(values["kernel"], dim)
     pair_terms = []
     if "continuity" in terms:
