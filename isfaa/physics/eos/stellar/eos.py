@@ -1,0 +1,141 @@
+"""Stellar EOS: ideal ions + electron-positron Fermi gas (Helmholtz table) + radiation."""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
+from ..base import EOSState
+from .composition import NUCLIDES, Composition
+from .interp import invert_kernel, state_kernel, thermo_kernel
+from .table import HelmTable, TableGrid, load_table
+
+
+@dataclass
+class ThermoState:
+    """State at (rho, T), CGS.  ``energy`` is the specific internal energy without the
+    rest mass of the net electrons (pairs count 2 m_e c^2 each, as pynucastro/Helmholtz);
+    derivatives at fixed T (``*_drho``) or fixed rho (``*_dT``); ``du_dT`` = c_v."""
+
+    pressure: np.ndarray
+    energy: np.ndarray
+    entropy: np.ndarray
+    dp_drho: np.ndarray
+    dp_dT: np.ndarray
+    du_drho: np.ndarray
+    du_dT: np.ndarray
+    gamma1: np.ndarray
+    sound_speed: np.ndarray
+
+
+@dataclass(frozen=True)
+class StellarEOS:
+    """Fully ionised stellar plasma at (rho, T) or (rho, u), CGS.
+
+    P = P_ion + P_pair + P_rad,  e = 3/2 k T / (abar m_u) + e_pair + a T^4 / rho.
+    The pair part interpolates a biquintic Hermite table of the Helmholtz free energy
+    in (rho ye, T) (Timmes & Swesty 2000, ApJS 126, 501), so all derivatives are exact
+    derivatives of one interpolant (thermodynamically consistent).  Table range
+    rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (see ``TableGrid``); the inversion
+    T(rho, u) is clamped to it.  ``coulomb=True`` (plasma corrections) is not implemented.
+    """
+
+    composition: Composition
+    radiation: bool = True
+    coulomb: bool = False
+    grid: TableGrid = TableGrid()
+    name: str = "stellar"
+    _table: HelmTable = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.coulomb:
+            raise NotImplementedError("StellarEOS(coulomb=True): Coulomb corrections are not "
+                                      "implemented; use coulomb=False")
+        object.__setattr__(self, "_table", load_table(self.grid))
+
+    # -- internals ---------------------------------------------------------------------
+    def _args(self):
+        tab = self._table
+        g = tab.grid
+        gd = np.concatenate(([g.log_d_min, g.per_decade_d], tab.d))
+        gt = np.concatenate(([g.log_t_min, g.per_decade_t], tab.t))
+        rgas = K_BOLTZMANN / (self.composition.abar * AMU)
+        arad = A_RADIATION if self.radiation else 0.0
+        return tab.data, gd, gt, float(self.composition.ye), rgas, arad
+
+    @property
+    def t_min(self) -> float:
+        return float(self._table.t[0])
+
+    @property
+    def t_max(self) -> float:
+        return float(self._table.t[-1])
+
+    @staticmethod
+    def _flat(*arrays):
+        b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+        return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
+
+    def _ion_entropy(self, rho, temp):
+        """Sackur-Tetrode entropy of the ideal ion mixture (erg/g/K), no spin factors."""
+        s = np.zeros_like(rho)
+        kt = K_BOLTZMANN * temp
+        for name, x in self.composition.mass_fractions.items():
+            a = NUCLIDES[name][0]
+            m = a * AMU
+            n = rho * x / m
+            lam3 = (H_PLANCK / np.sqrt(2.0 * np.pi * m * kt)) ** 3
+            s += n * K_BOLTZMANN * (2.5 - np.log(n * lam3)) / rho
+        return s
+
+    # -- public API --------------------------------------------------------------------
+    def thermo(self, rho, temp) -> ThermoState:
+        """All quantities at density rho (g/cm^3) and temperature T (K)."""
+        shape, (r, t) = self._flat(rho, temp)
+        res = np.empty((r.size, 9))
+        thermo_kernel(*self._args()[:3], r, t, *self._args()[3:], res)
+        s = res[:, 2] + self._ion_entropy(r, t)
+        cols = [res[:, k].reshape(shape) for k in range(9)]
+        return ThermoState(cols[0], cols[1], s.reshape(shape), cols[3], cols[4], cols[5], cols[6],
+                           cols[7], cols[8])
+
+    def temperature(self, rho, u, t_guess=None):
+        """T with e(rho, T) = u; u below e(rho, T_min) gives T_min (degenerate floor),
+        above e(rho, T_max) gives T_max.  ``t_guess`` (optional) skips the cell search."""
+        shape, (r, uu) = self._flat(rho, u)
+        tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
+        out = np.empty_like(r)
+        tab, gd, gt, ye, rgas, arad = self._args()
+        invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, 0, tg, out)
+        return out.reshape(shape)
+
+    def state(self, rho, u, t_guess=None) -> EOSState:
+        """SPH interface: P, c_s, (dP/drho)_u = P_rho - P_T u_rho/u_T, (dP/du)_rho = P_T/u_T,
+        T, and (dc/drho)_u, (dc/du)_rho (exact derivatives of the interpolant, with
+        c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho)."""
+        shape, (r, uu) = self._flat(rho, u)
+        tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
+        res = np.empty((r.size, 7))
+        tab, gd, gt, ye, rgas, arad = self._args()
+        state_kernel(tab, gd, gt, r, uu, ye, rgas, arad, tg, res)
+        c = [res[:, k].reshape(shape) for k in range(7)]
+        return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+
+    def temperature_from_pressure(self, rho, pressure):
+        """T with P(rho, T) = pressure (clamped to the table's T range)."""
+        shape, (r, p) = self._flat(rho, pressure)
+        out = np.empty_like(r)
+        tab, gd, gt, ye, rgas, arad = self._args()
+        invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, 1, np.zeros_like(r), out)
+        return out.reshape(shape)
+
+    def internal_energy(self, rho, pressure):
+        """u giving ``pressure`` at ``rho``: T from P at fixed rho, then u(rho, T)."""
+        t = self.temperature_from_pressure(rho, pressure)
+        return self.thermo(rho, t).energy
+
+    def isothermal_pressure(self, rho, temp):
+        """(P, dP/drho at fixed T), for 1D hydrostatic models."""
+        s = self.thermo(rho, temp)
+        return s.pressure, s.dp_drho
