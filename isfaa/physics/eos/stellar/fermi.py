@@ -84,10 +84,11 @@ def _panel(ta, tb, eta, beta, out, tspace):
 def _layout(eta):
     """Quadrature layout for Fermi edge at eta: (bulk end a, first y-panel start, count).
 
-    eta > 35: t-panels on [0, eta - 35] (geometric), y-panels on [-35, 45];
-    else: one t-panel on [0, x1 = min(5, top)], y-panels from x1 to top = max(eta, 0) + 45."""
+    eta > 40: t-panels on [0, eta - 35] (geometric), y-panels on [-35, 45];
+    else: two t-panels on [0, x1 = min(5, top)], y-panels from x1 to top = max(eta, 0) + 45.
+    y-panels (no sqrt substitution) thus start >= 5 from the x^(1/2) branch point at 0."""
     top = max(eta, 0.0) + _TAIL
-    if eta > _EDGE:
+    if eta > _EDGE + _PANEL:
         return eta - _EDGE, -_EDGE, int(math.ceil((_EDGE + _TAIL) / _PANEL))
     x1 = min(_PANEL, top)
     return x1, x1 - eta, int(math.ceil((top - x1) / _PANEL))
@@ -101,13 +102,14 @@ def pressure_integrals(eta, beta):
         return out
     a, y0, npan = _layout(eta)
     t1 = math.sqrt(a)
-    if eta > _EDGE:
+    if eta > _EDGE + _PANEL:
         _panel(0.0, t1 / 8.0, eta, beta, out, True)
         _panel(t1 / 8.0, t1 / 4.0, eta, beta, out, True)
         _panel(t1 / 4.0, t1 / 2.0, eta, beta, out, True)
         _panel(t1 / 2.0, t1, eta, beta, out, True)
     else:
-        _panel(0.0, t1, eta, beta, out, True)
+        _panel(0.0, 0.5 * t1, eta, beta, out, True)
+        _panel(0.5 * t1, t1, eta, beta, out, True)
     for k in range(npan):
         _panel(y0 + k * _PANEL, y0 + (k + 1) * _PANEL, eta, beta, out, False)
     return out
@@ -168,13 +170,14 @@ def net_density(eta, beta):
     t1 = math.sqrt(a)
     y0 += top - eta  # y-panels are in x - eta
     acc = 0.0
-    if top > _EDGE:
+    if top > _EDGE + _PANEL:
         acc += _net_panel(0.0, t1 / 8.0, eta, ep, beta, True)
         acc += _net_panel(t1 / 8.0, t1 / 4.0, eta, ep, beta, True)
         acc += _net_panel(t1 / 4.0, t1 / 2.0, eta, ep, beta, True)
         acc += _net_panel(t1 / 2.0, t1, eta, ep, beta, True)
     else:
-        acc += _net_panel(0.0, t1, eta, ep, beta, True)
+        acc += _net_panel(0.0, 0.5 * t1, eta, ep, beta, True)
+        acc += _net_panel(0.5 * t1, t1, eta, ep, beta, True)
     for k in range(npan):
         acc += _net_panel(y0 + k * _PANEL, y0 + (k + 1) * _PANEL, eta, ep, beta, False)
     return _K * beta**1.5 * acc

@@ -23,60 +23,88 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-Scratch = namedtuple("Scratch", "wx wy v0 v1 f a b q")
+Scratch = namedtuple("Scratch", "wx wy v0 v1 f cm q poly")
 
 
 _CHUNK = 512
+
+
+def _monomials() -> np.ndarray:
+    """_MONO[slot, k]: z^k coefficient of the slot basis (psi0(z), psi0(1-z), psi1(z),
+    -psi1(1-z), psi2(z), psi2(1-z)); slots 2-5 are later scaled by dT and dT^2."""
+    psi = [np.array([1.0, 0, 0, -10, 15, -6]), np.array([0.0, 1, 0, -6, 8, -3]),
+           np.array([0.0, 0, 0.5, -1.5, 1.5, -0.5])]
+    flip = np.array([1.0, -1.0])  # 1 - z
+    rows = []
+    for k, sign in ((0, 1.0), (1, -1.0), (2, 1.0)):
+        rows.append(psi[k])
+        rows.append(sign * _compose(psi[k], flip))
+    return np.array([np.pad(r, (0, 6 - r.size)) for r in rows])
+
+
+def _compose(c, inner):
+    """Coefficients of c(inner(z)) for polynomial coefficient arrays (low order first)."""
+    from numpy.polynomial import polynomial as P
+    out = np.zeros(1)
+    power = np.ones(1)
+    for ck in c:
+        out = P.polyadd(out, ck * power)
+        power = P.polymul(power, inner)
+    return out
+
+
+_MONO = _monomials()
 
 
 @njit(cache=True)
 def _scratch():
     """Per-chunk work arrays (allocated once per chunk, not per state)."""
     return Scratch(np.empty((4, 6)), np.empty((4, 6)), np.empty(6), np.empty(6),
-                   np.empty((4, 4)), np.empty(3), np.empty(3), np.empty(13))
+                   np.empty((4, 4)), np.empty((6, 6)), np.empty(13), np.empty(6))
 
 
-@njit(cache=True)
-def _psi(z, w, m):
-    """Quintic Hermite basis psi0, psi1, psi2 and their m-th z derivative at z -> w[0:3]."""
+@njit(cache=True, inline="always")
+def _psi_all(z, m, out, off, sg, d1, d2, scale):
+    """Write the m-th derivative of (psi0, psi1, psi2)(z), times (scale, sg d1 scale,
+    d2 scale) -- the slot weights -- to out[off], out[off + 2], out[off + 4]."""
     z2 = z * z
     if m == 0:
-        w[0] = 1.0 + z2 * z * (-10.0 + z * (15.0 - 6.0 * z))
-        w[1] = z + z2 * z * (-6.0 + z * (8.0 - 3.0 * z))
-        w[2] = 0.5 * z2 * (1.0 + z * (-3.0 + z * (3.0 - z)))
+        p0 = 1.0 + z2 * z * (-10.0 + z * (15.0 - 6.0 * z))
+        p1 = z + z2 * z * (-6.0 + z * (8.0 - 3.0 * z))
+        p2 = 0.5 * z2 * (1.0 + z * (-3.0 + z * (3.0 - z)))
     elif m == 1:
-        w[0] = z2 * (-30.0 + z * (60.0 - 30.0 * z))
-        w[1] = 1.0 + z2 * (-18.0 + z * (32.0 - 15.0 * z))
-        w[2] = z * (1.0 + z * (-4.5 + z * (6.0 - 2.5 * z)))
+        p0 = z2 * (-30.0 + z * (60.0 - 30.0 * z))
+        p1 = 1.0 + z2 * (-18.0 + z * (32.0 - 15.0 * z))
+        p2 = z * (1.0 + z * (-4.5 + z * (6.0 - 2.5 * z)))
     elif m == 2:
-        w[0] = z * (-60.0 + z * (180.0 - 120.0 * z))
-        w[1] = z * (-36.0 + z * (96.0 - 60.0 * z))
-        w[2] = 1.0 + z * (-9.0 + z * (18.0 - 10.0 * z))
+        p0 = z * (-60.0 + z * (180.0 - 120.0 * z))
+        p1 = z * (-36.0 + z * (96.0 - 60.0 * z))
+        p2 = 1.0 + z * (-9.0 + z * (18.0 - 10.0 * z))
     else:
-        w[0] = -60.0 + z * (360.0 - 360.0 * z)
-        w[1] = -36.0 + z * (192.0 - 180.0 * z)
-        w[2] = -9.0 + z * (36.0 - 30.0 * z)
+        p0 = -60.0 + z * (360.0 - 360.0 * z)
+        p1 = -36.0 + z * (192.0 - 180.0 * z)
+        p2 = -9.0 + z * (36.0 - 30.0 * z)
+    out[off] = p0 * scale
+    out[off + 2] = sg * d1 * p1 * scale
+    out[off + 4] = d2 * p2 * scale
 
 
-@njit(cache=True)
-def _weights(z, delta, mmax, w, a, b):
+@njit(cache=True, inline="always")
+def _weights(z, delta, mmax, w):
     """w[m, slot]: weight of nodal datum slot (0: v_lo, 1: v_hi, 2: v'_lo, 3: v'_hi,
-    4: v''_lo, 5: v''_hi) in the m-th physical derivative of the interpolant
-    (a, b: scratch of length 3)."""
+    4: v''_lo, 5: v''_hi) in the m-th physical derivative of the interpolant."""
+    scale = 1.0
+    d2 = delta * delta
+    zb = 1.0 - z
     for m in range(mmax + 1):
-        _psi(z, a, m)
-        _psi(1.0 - z, b, m)
         sg = 1.0 if m % 2 == 0 else -1.0
-        scale = delta ** (-m)
-        w[m, 0] = a[0] * scale
-        w[m, 1] = sg * b[0] * scale
-        w[m, 2] = delta * a[1] * scale
-        w[m, 3] = -sg * delta * b[1] * scale
-        w[m, 4] = delta * delta * a[2] * scale
-        w[m, 5] = sg * delta * delta * b[2] * scale
+        row = w[m]
+        _psi_all(z, m, row, 0, 1.0, delta, d2, scale)
+        _psi_all(zb, m, row, 1, -1.0, delta, d2, sg * scale)
+        scale /= delta
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _locate(x, log_lo, inv_dlog, nodes):
     n = nodes.size
     i = int(math.floor((math.log10(x) - log_lo) * inv_dlog))
@@ -93,19 +121,25 @@ def _locate(x, log_lo, inv_dlog, nodes):
     return i, (x - nodes[i]) / delta, delta
 
 
-@njit(cache=True)
-def _contract_d(tab, i, j, wx, m, v):
-    """v[slot_T] = sum_a wx[m, a] tab[i + a%2, j + b%2, a//2, b//2] for the 6 T slots b."""
+@njit(cache=True, inline="always")
+def _gather(tab, i, j, cm):
+    """cm[a, b] = tab[i + a%2, j + b%2, a//2, b//2]: the 36 nodal data of cell (i, j)."""
+    for a in range(6):
+        ia = i + (a % 2)
+        pa = a // 2
+        for b in range(6):
+            cm[a, b] = tab[ia, j + (b % 2), pa, b // 2]
+
+
+@njit(cache=True, inline="always")
+def _contract_d(cm, wx, m, v):
+    """v[b] = sum_a wx[m, a] cm[a, b] (d-direction contracted, 6 T slots left)."""
     for b in range(6):
-        jb = j + (b % 2)
-        qb = b // 2
-        acc = 0.0
-        for a in range(6):
-            acc += wx[m, a] * tab[i + (a % 2), jb, a // 2, qb]
-        v[b] = acc
+        v[b] = (wx[m, 0] * cm[0, b] + wx[m, 1] * cm[1, b] + wx[m, 2] * cm[2, b]
+                + wx[m, 3] * cm[3, b] + wx[m, 4] * cm[4, b] + wx[m, 5] * cm[5, b])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _dot6(w, l, v):
     return (w[l, 0] * v[0] + w[l, 1] * v[1] + w[l, 2] * v[2] + w[l, 3] * v[3]
             + w[l, 4] * v[4] + w[l, 5] * v[5])
@@ -120,12 +154,14 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc):
     j, zy, dy = _locate(temp, gt[0], gt[1], gt[2:])
     wx = sc.wx
     wy = sc.wy
-    _weights(zx, dx, 3, wx, sc.a, sc.b)
-    _weights(zy, dy, 3, wy, sc.a, sc.b)
+    _weights(zx, dx, 3, wx)
+    _weights(zy, dy, 3, wy)
     v = sc.v0
     f = sc.f  # f[m, l] = d^m T^l derivative
+    cm = sc.cm
+    _gather(tab, i, j, cm)
     for m in range(4):
-        _contract_d(tab, i, j, wx, m, v)
+        _contract_d(cm, wx, m, v)
         for l in range(4 - m):
             f[m, l] = _dot6(wy, l, v)
     t = temp
@@ -149,7 +185,7 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc):
     out[12] = -ye * f[0, 1] + 4.0 * at3 / (3.0 * rho)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _sound(q, rho):
     """c^2 and its (rho, T) derivatives from q = _full output:
     c^2 = P_r + P_T A / e_T,  A = P / rho^2 - e_r  (adiabatic, Gamma1 P / rho)."""
@@ -184,7 +220,7 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, res):
         res[k, 8] = math.sqrt(c2) if c2 > 0.0 else 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
     """Energy (mode 0) or pressure (mode 1) at T node j and the fixed d (weights wx)."""
     if mode == 0:
@@ -193,11 +229,13 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
         for a in range(6):
             f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
             f1 += wx[0, a] * tab[i + (a % 2), j, a // 2, 1]
-        return ye * (f0 - temp * f1) + 1.5 * rgas * temp + arad * temp**4 / rho
+        t2 = temp * temp
+        return ye * (f0 - temp * f1) + 1.5 * rgas * temp + arad * t2 * t2 / rho
     fd = 0.0
     for a in range(6):
         fd += wx[1, a] * tab[i + (a % 2), j, a // 2, 0]
-    return d * d * fd + rho * rgas * temp + arad * temp**4 / 3.0
+    t2 = temp * temp
+    return d * d * fd + rho * rgas * temp + arad * t2 * t2 / 3.0
 
 
 @njit(cache=True)
@@ -210,7 +248,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     wx = sc.wx
-    _weights(zx, dx, 1, wx, sc.a, sc.b)
+    _weights(zx, dx, 1, wx)
     lo = 0
     hi = nt - 1
     if 0 <= jguess < nt - 1:
@@ -230,45 +268,66 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
             else:
                 hi = mid
     j = lo
-    v0 = sc.v0
-    v1 = sc.v1
-    _contract_d(tab, i, j, wx, 0, v0)
-    _contract_d(tab, i, j, wx, 1, v1)
-    dy = tn[j + 1] - tn[j]
-    wy = sc.wy
+    v = sc.v0
+    cm = sc.cm
+    _gather(tab, i, j, cm)
+    _contract_d(cm, wx, mode, v)  # mode 0: f(d, T) slots; mode 1: f_d(d, T) slots
     tj = tn[j]
-    ta = tn[j]
-    tb = tn[j + 1]
-    ya = _node_value(tab, i, j, wx, d, rho, ta, ye, rgas, arad, mode) - target
-    yb = _node_value(tab, i, j + 1, wx, d, rho, tb, ye, rgas, arad, mode) - target
-    t = ta - ya * (tb - ta) / (yb - ya) if yb != ya else 0.5 * (ta + tb)
+    dy = tn[j + 1] - tj
+    # the target as a quintic in z = (T - T_j) / dT: monomial coefficients c of f (or f_d)
+    c = sc.q
+    for k in range(6):
+        c[k] = 0.0
+    for b in range(6):
+        vb = v[b] * dy ** (b // 2)
+        for k in range(6):
+            c[k] += _MONO[b, k] * vb
+    poly = sc.poly
+    tau = tj / dy
+    t2 = tj * tj
+    if mode == 0:
+        # e = ye (f - (tau + z) df/dz) + 3/2 R (T_j + dT z) + a (T_j + dT z)^4 / rho
+        for k in range(6):
+            nxt = c[k + 1] if k < 5 else 0.0
+            poly[k] = ye * ((1.0 - k) * c[k] - tau * (k + 1) * nxt)
+        poly[0] += 1.5 * rgas * tj
+        poly[1] += 1.5 * rgas * dy
+        rad = arad / rho
+    else:
+        # P = d^2 f_d + rho R (T_j + dT z) + a (T_j + dT z)^4 / 3
+        for k in range(6):
+            poly[k] = d * d * c[k]
+        poly[0] += rho * rgas * tj
+        poly[1] += rho * rgas * dy
+        rad = arad / 3.0
+    poly[0] += rad * t2 * t2 - target
+    poly[1] += rad * 4.0 * t2 * tj * dy
+    poly[2] += rad * 6.0 * t2 * dy * dy
+    poly[3] += rad * 4.0 * tj * dy * dy * dy
+    poly[4] += rad * dy * dy * dy * dy
+    za = 0.0
+    zb = 1.0
+    ya = poly[0]
+    yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
+    z = -ya / (yb - ya) if yb != ya else 0.5
+    scale = 1e-13 * abs(target)
     for _ in range(60):
-        _weights((t - tj) / dy, dy, 2, wy, sc.a, sc.b)
-        if mode == 0:
-            f0 = _dot6(wy, 0, v0)
-            f1 = _dot6(wy, 1, v0)
-            f2 = _dot6(wy, 2, v0)
-            y = ye * (f0 - t * f1) + 1.5 * rgas * t + arad * t**4 / rho - target
-            dydt = -ye * t * f2 + 1.5 * rgas + 4.0 * arad * t**3 / rho
-        else:
-            g0 = _dot6(wy, 0, v1)
-            g1 = _dot6(wy, 1, v1)
-            y = d * d * g0 + rho * rgas * t + arad * t**4 / 3.0 - target
-            dydt = d * d * g1 + rho * rgas + 4.0 * arad * t**3 / 3.0
-        if y == 0.0:
-            break
+        y = poly[0] + z * (poly[1] + z * (poly[2] + z * (poly[3] + z * (poly[4] + z * poly[5]))))
+        if abs(y) <= scale:
+            break  # residual at round-off (degenerate matter: u barely depends on T)
+        dydz = poly[1] + z * (2.0 * poly[2] + z * (3.0 * poly[3] + z * (4.0 * poly[4] + z * 5.0 * poly[5])))
         if y < 0.0:
-            ta = t
+            za = z
         else:
-            tb = t
-        new = t - y / dydt if dydt > 0.0 else 0.5 * (ta + tb)
-        if not (ta < new < tb):
-            new = 0.5 * (ta + tb)
-        if abs(new - t) <= 1e-14 * t:
-            t = new
+            zb = z
+        new = z - y / dydz if dydz > 0.0 else 0.5 * (za + zb)
+        if not (za < new < zb):
+            new = 0.5 * (za + zb)
+        if abs(new - z) * dy <= 1e-12 * (tj + dy * z):
+            z = new
             break
-        t = new
-    return t
+        z = new
+    return tj + dy * z
 
 
 @njit(cache=True, parallel=True)

@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-TABLE_VERSION = 3
+TABLE_VERSION = 4
 FD_STEP = 1e-3
 
 
