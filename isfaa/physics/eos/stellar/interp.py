@@ -310,7 +310,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     ya = poly[0]
     yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
     z = -ya / (yb - ya) if yb != ya else 0.5
-    scale = 1e-13 * abs(target)
+    scale = 1e-14 * abs(target)
     for _ in range(60):
         y = poly[0] + z * (poly[1] + z * (poly[2] + z * (poly[3] + z * (poly[4] + z * poly[5]))))
         if abs(y) <= scale:
@@ -323,7 +323,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
         new = z - y / dydz if dydz > 0.0 else 0.5 * (za + zb)
         if not (za < new < zb):
             new = 0.5 * (za + zb)
-        if abs(new - z) * dy <= 1e-12 * (tj + dy * z):
+        if abs(new - z) * dy <= 1e-14 * (tj + dy * z):
             z = new
             break
         z = new
