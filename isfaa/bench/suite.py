@@ -87,6 +87,29 @@ def bench_primitives() -> None:
           f"{t_rates:.3f} s (target 0.3 s); with neighbour search {t_rates + t_nb:.3f} s")
 
 
+def bench_eos() -> None:
+    """Stellar EOS (50/50 C/O): 1e5 random states, rho in [1, 1e10] g/cc, T in [1e4, 1e10] K;
+    state(rho, u) includes the T(rho, u) inversion.  Target 20 ms each (warm)."""
+    from ..physics.eos import StellarEOS, composition_from_spec
+    from ..physics.eos.stellar.table import load_table
+
+    t0 = time.perf_counter()
+    eos = StellarEOS(composition_from_spec("C12:0.5,O16:0.5"))
+    t_load = time.perf_counter() - t0
+    rng = np.random.default_rng(1)
+    n = 100_000
+    rho = 10.0 ** rng.uniform(0.0, 10.0, n)
+    temp = 10.0 ** rng.uniform(4.0, 10.0, n)
+    u = eos.thermo(rho, temp).energy
+    t_thermo = _best_of(lambda: eos.thermo(rho, temp), repeats=5)
+    t_state = _best_of(lambda: eos.state(rho, u), repeats=5)
+    t_guess = _best_of(lambda: eos.state(rho, u, t_guess=temp), repeats=5)
+    build = load_table(eos.grid).build_seconds
+    print(f"stellar eos 1e5 states: thermo(rho, T) {1e3 * t_thermo:.1f} ms, state(rho, u) "
+          f"{1e3 * t_state:.1f} ms ({1e3 * t_guess:.1f} ms with t_guess) (target 20 ms); "
+          f"table load {t_load:.2f} s (built once in {build:.1f} s)")
+
+
 def _implicit(name):
     def run():
         from . import implicit
@@ -95,7 +118,8 @@ def _implicit(name):
     return run
 
 
-BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": bench_primitives}
+BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": bench_primitives,
+              "eos": bench_eos}
 IMPLICIT = {name: _implicit(name) for name in ("speed_accuracy", "implicit_box", "morton")}
 
 

@@ -146,23 +146,23 @@ def _dot6(w, l, v):
 
 
 @njit(cache=True)
-def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc):
+def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     """out = [P, P_r, P_T, P_rr, P_rT, P_TT, e, e_r, e_T, e_rr, e_rT, e_TT, s_pair+rad]
-    (sc: Scratch)."""
+    (sc: Scratch); order 2 skips the third f derivatives (out[3:6], out[9:12] left unset)."""
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     j, zy, dy = _locate(temp, gt[0], gt[1], gt[2:])
     wx = sc.wx
     wy = sc.wy
-    _weights(zx, dx, 3, wx)
-    _weights(zy, dy, 3, wy)
+    _weights(zx, dx, order, wx)
+    _weights(zy, dy, order, wy)
     v = sc.v0
     f = sc.f  # f[m, l] = d^m T^l derivative
     cm = sc.cm
     _gather(tab, i, j, cm)
-    for m in range(4):
+    for m in range(order + 1):
         _contract_d(cm, wx, m, v)
-        for l in range(4 - m):
+        for l in range(order + 1 - m):
             f[m, l] = _dot6(wy, l, v)
     t = temp
     d2 = d * d
@@ -172,16 +172,19 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc):
     out[0] = d2 * f[1, 0] + rho * rgas * t + at3 * t / 3.0
     out[1] = ye * (2.0 * d * f[1, 0] + d2 * f[2, 0]) + rgas * t
     out[2] = d2 * f[1, 1] + rho * rgas + 4.0 * at3 / 3.0
-    out[3] = ye2 * (2.0 * f[1, 0] + 4.0 * d * f[2, 0] + d2 * f[3, 0])
-    out[4] = ye * (2.0 * d * f[1, 1] + d2 * f[2, 1]) + rgas
-    out[5] = d2 * f[1, 2] + 4.0 * arad * t * t
+    if order == 3:
+        out[3] = ye2 * (2.0 * f[1, 0] + 4.0 * d * f[2, 0] + d2 * f[3, 0])
+    if order == 3:
+        out[4] = ye * (2.0 * d * f[1, 1] + d2 * f[2, 1]) + rgas
+        out[5] = d2 * f[1, 2] + 4.0 * arad * t * t
     # specific energy
     out[6] = ye * (f[0, 0] - t * f[0, 1]) + 1.5 * rgas * t + at3 * t / rho
     out[7] = ye2 * (f[1, 0] - t * f[1, 1]) - at3 * t / (rho * rho)
     out[8] = -ye * t * f[0, 2] + 1.5 * rgas + 4.0 * at3 / rho
-    out[9] = ye2 * ye * (f[2, 0] - t * f[2, 1]) + 2.0 * at3 * t / (rho * rho * rho)
-    out[10] = -ye2 * t * f[1, 2] - 4.0 * at3 / (rho * rho)
-    out[11] = -ye * (f[0, 2] + t * f[0, 3]) + 12.0 * arad * t * t / rho
+    if order == 3:
+        out[9] = ye2 * ye * (f[2, 0] - t * f[2, 1]) + 2.0 * at3 * t / (rho * rho * rho)
+        out[10] = -ye2 * t * f[1, 2] - 4.0 * at3 / (rho * rho)
+        out[11] = -ye * (f[0, 2] + t * f[0, 3]) + 12.0 * arad * t * t / rho
     out[12] = -ye * f[0, 1] + 4.0 * at3 / (3.0 * rho)
 
 
@@ -207,8 +210,8 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, res):
       sc = _scratch()
       q = sc.q
       for k in range(c * _CHUNK, min(rho.size, (c + 1) * _CHUNK)):
-        _full(tab, gd, gt, rho[k], temp[k], ye, rgas, arad, q, sc)
-        c2, _, _ = _sound(q, rho[k])
+        _full(tab, gd, gt, rho[k], temp[k], ye, rgas, arad, q, sc, 2)
+        c2 = q[1] + q[2] * (q[0] / (rho[k] * rho[k]) - q[7]) / q[8]
         res[k, 0] = q[0]
         res[k, 1] = q[6]
         res[k, 2] = q[12]
@@ -364,7 +367,7 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
                 jg = -1
         r = rho[k]
         t = _invert_point(tab, gd, gt, r, u[k], ye, rgas, arad, 0, jg, sc)
-        _full(tab, gd, gt, r, t, ye, rgas, arad, q, sc)
+        _full(tab, gd, gt, r, t, ye, rgas, arad, q, sc, 3)
         c2, c2_r, c2_t = _sound(q, r)
         et = q[8]
         c = math.sqrt(c2) if c2 > 0.0 else 0.0
