@@ -23,10 +23,13 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
+from ....units import AMU, K_BOLTZMANN
+
 Scratch = namedtuple("Scratch", "wx wy v0 v1 f cm q poly")
 
 
 _CHUNK = 512
+_K_OVER_MU = K_BOLTZMANN / AMU  # for the ideal-gas T estimate of the inversion
 
 
 def _monomials() -> np.ndarray:
@@ -244,32 +247,57 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
 @njit(cache=True)
 def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
-    bisection over the T nodes for the bracketing cell, then bracketed Newton inside it.
-    Below the value at the lowest node: T_min; above the highest: T_max."""
+    galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
+    (jguess < 0) from the ideal-gas-plus-radiation estimate, then bracketed Newton on the
+    cell's quintic.  Below the value at the lowest node: T_min; above the highest: T_max."""
     tn = gt[2:]
     nt = tn.size
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     wx = sc.wx
     _weights(zx, dx, 1, wx)
-    lo = 0
-    hi = nt - 1
-    if 0 <= jguess < nt - 1:
-        if (_node_value(tab, i, jguess, wx, d, rho, tn[jguess], ye, rgas, arad, mode) <= target
-                < _node_value(tab, i, jguess + 1, wx, d, rho, tn[jguess + 1], ye, rgas, arad, mode)):
-            lo = jguess
-            hi = jguess + 1
-    if hi - lo > 1:
-        if target <= _node_value(tab, i, 0, wx, d, rho, tn[0], ye, rgas, arad, mode):
-            return tn[0]
-        if target >= _node_value(tab, i, nt - 1, wx, d, rho, tn[nt - 1], ye, rgas, arad, mode):
-            return tn[nt - 1]
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if _node_value(tab, i, mid, wx, d, rho, tn[mid], ye, rgas, arad, mode) <= target:
-                lo = mid
-            else:
-                hi = mid
+    if jguess < 0:
+        # ideal ions + electrons + radiation: an upper bound on T (degeneracy only adds u, P)
+        rtot = rgas + ye * _K_OVER_MU
+        if mode == 0:
+            t_id = target / (1.5 * rtot)
+            t_rad = math.sqrt(math.sqrt(target * rho / arad)) if arad > 0.0 else t_id
+        else:
+            t_id = target / (rho * rtot)
+            t_rad = math.sqrt(math.sqrt(3.0 * target / arad)) if arad > 0.0 else t_id
+        t0 = min(t_id, t_rad)
+        jguess = int(math.floor((math.log10(max(t0, 1e-300)) - gt[0]) * gt[1])) if t0 > 0.0 else 0
+    j0 = min(max(jguess, 0), nt - 2)
+    if _node_value(tab, i, j0, wx, d, rho, tn[j0], ye, rgas, arad, mode) <= target:
+        lo = j0
+        hi = j0 + 1
+        step = 1
+        while True:
+            if _node_value(tab, i, hi, wx, d, rho, tn[hi], ye, rgas, arad, mode) > target:
+                break
+            if hi == nt - 1:
+                return tn[nt - 1]
+            lo = hi
+            step *= 2
+            hi = min(lo + step, nt - 1)
+    else:
+        hi = j0
+        lo = j0 - 1
+        step = 1
+        while True:
+            if lo < 0:
+                return tn[0]
+            if _node_value(tab, i, lo, wx, d, rho, tn[lo], ye, rgas, arad, mode) <= target:
+                break
+            hi = lo
+            step *= 2
+            lo = max(hi - step, 0) if hi > 0 else -1
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if _node_value(tab, i, mid, wx, d, rho, tn[mid], ye, rgas, arad, mode) <= target:
+            lo = mid
+        else:
+            hi = mid
     j = lo
     v = sc.v0
     cm = sc.cm
