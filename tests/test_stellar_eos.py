@@ -106,22 +106,16 @@ def test_matches_pynucastro(eos):
     ref = np.load(REFERENCE)
     values = dict(zip(ref["fields"], ref["values"].T))
     s = eos.thermo(ref["rho"], ref["temp"])
-    # task target 1e-4 in P and u; measured max ~2e-5 (P, pair plasma at 1e10 K, table
-    # spacing in d) and ~2e-6 (u); at the nodes the two codes agree to ~2e-9 (CODATA 2022
-    # in pynucastro vs 2018 here)
+    # task target 1e-4 in P and u; measured max 9.4e-7 (P) and 2.8e-6 (u), set by the
+    # table spacing; at the nodes the two codes agree to ~2e-9 (CODATA 2022 in pynucastro
+    # vs 2018 here)
     assert rel(s.pressure, values["p"]).max() < 1e-4
     assert rel(s.energy, values["e"]).max() < 1e-4
-    # derivatives are one order less accurate than values (derivatives of the interpolant)
-    assert rel(s.dp_dT, values["dp_dT"]).max() < 1e-3
-    assert rel(s.du_dT, values["de_dT"]).max() < 1e-3
-    # KNOWN LIMITATION: dP/drho|_T (hence gamma1, c_s) is wrong in pair-dominated plasma
-    # (T >~ 8e8 K at rho ~ 1, T >~ 3e9 K at rho ~ 1e6): there P_pair(T) / d dominates the
-    # tabulated f and P_rho = ye (2 d f_d + d^2 f_dd) is a near-cancellation of interpolated
-    # terms (measured up to 1e5 relative at rho = 1, T = 1e10).  Checked where
-    # rho >= 1e3 (T / 5e8)^5 (all T <= 5e8 K), measured < 1.2e-4 there.
-    ok = (ref["temp"] <= 5e8) | (ref["rho"] >= 1e3 * (ref["temp"] / 5e8) ** 5)
-    assert rel(s.dp_drho, values["dp_drho"])[ok].max() < 1e-3
-    assert rel(s.gamma1, values["gamma1"])[ok].max() < 1e-3
+    # derivatives of the interpolant, one order less accurate: measured max 6e-5 (dP/drho),
+    # 3.4e-5 (c_v), 2.9e-5 (gamma1), 2.3e-6 (dP/dT), pair plasma included
+    for ours, theirs in (("dp_drho", "dp_drho"), ("dp_dT", "dp_dT"), ("du_dT", "de_dT"),
+                         ("gamma1", "gamma1")):
+        assert rel(getattr(s, ours), values[theirs]).max() < 3e-4, ours
 
 
 # -- exact quadrature vs interpolation --------------------------------------------------
@@ -133,8 +127,8 @@ def test_table_interpolation_vs_exact_quadrature(eos_norad):
     p_e, e_e, _ = pair_gas_exact(rho, temp, ye)
     r_gas = K_BOLTZMANN / (eos_norad.composition.abar * AMU)
     s = eos_norad.thermo(rho, temp)
-    # biquintic Hermite on 10 (d) x 20 (T) nodes per decade: measured <~3e-5 (P), <~6e-6 (u)
-    assert rel(s.pressure, p_e + rho * r_gas * temp).max() < 5e-5
+    # biquintic Hermite on 10 (d) x 20 (T) nodes per decade: measured <~1e-6 (P), <~6e-6 (u)
+    assert rel(s.pressure, p_e + rho * r_gas * temp).max() < 1e-5
     assert rel(s.energy, e_e + 1.5 * r_gas * temp).max() < 2e-5
 
 
@@ -252,11 +246,12 @@ def test_state_derivatives_match_finite_differences(eos, sph_states):
     scale = {"dp_drho": st.pressure / rho, "dp_du": rho, "dc_drho": c / rho, "dc_du": c / u}
     for name, f, x in pairs:
         ref = central(f, x)
-        # 1e-6 relative (FD truncation ~1e-12) plus inversion noise ~1e-13 in T over the
-        # 2e-6 step, i.e. ~1e-7 of the natural scale: (dc/drho)_u nearly vanishes in an
-        # ideal gas (c depends on u only) and is judged on c / rho
+        # 1e-6 relative (FD truncation ~1e-12) plus value noise over the 2e-6 step: inversion
+        # ~1e-13 in T, and P_pair = d F_d - F cancels |eta|-fold in non-degenerate gas, so
+        # ~3e-7 of the natural scale; (dc/drho)_u nearly vanishes in an ideal gas (c depends
+        # on u only) and is judged on c / rho
         err = np.abs(getattr(st, name) - ref)
-        assert np.all(err <= 1e-6 * np.abs(ref) + 1e-7 * scale[name]), (name, np.max(err / scale[name]))
+        assert np.all(err <= 1e-6 * np.abs(ref) + 3e-7 * scale[name]), (name, np.max(err / scale[name]))
 
 
 def test_round_trip_and_floor(eos):

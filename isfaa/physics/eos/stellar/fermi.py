@@ -9,9 +9,9 @@ The pressure of one species is the grand potential
   C = (16 pi sqrt 2 / 3) m_e c^2 (m_e c / h)^3,
 and positrons have eta+ = -eta - 2/beta.  All other quantities are its derivatives:
 n_net = dP/dmu|_T, s = dP/dT|_mu, and the (n, T) Legendre transform gives the
-Helmholtz free energy per unit mass of d = rho ye,  f = (mu n - P) / d  (n = d / m_u),
-whose derivatives (f_d = P/d^2, f_T = -s/d, ...) feed the Hermite table (Timmes & Swesty
-2000).  The energy excludes the rest mass of the net electrons but includes 2 m_e c^2 per
+Helmholtz free energy per volume  F(d, T) = mu n - P  (d = rho ye, n = d / m_u), whose
+derivatives (F_d = mu / m_u, F_T = -s, ...) feed the Hermite table (as Timmes & Swesty
+2000, but per volume rather than per mass, which keeps pair plasma well conditioned).  The energy excludes the rest mass of the net electrons but includes 2 m_e c^2 per
 pair, as pynucastro and Helmholtz do:  E = T s - P + mu_kin n_net.
 
 Quadrature: x = t^2 (removes the x^(1/2) branch point), 16-point Gauss-Legendre panels,
@@ -275,7 +275,12 @@ def _species(eta, beta, kt, out, sign):
 
 @njit(cache=True)
 def free_energy_derivs(d, temp):
-    """(f, f_d, f_T, f_dd, f_dT, f_TT, eta) of the pair gas at d = rho ye (g/cm^3), T (K)."""
+    """(F, F_d, F_T, F_dd, F_dT, F_TT, eta): Helmholtz free energy per volume of the pair
+    gas, F = mu n - P, and its derivatives at d = rho ye (g/cm^3), T (K), n = d / m_u:
+      F_d = mu / m_u,  F_T = -s,  F_dd = 1 / (m_u^2 P_mumu),  F_dT = -P_muT / (m_u P_mumu),
+      F_TT = -(P_TT - P_muT^2 / P_mumu)     (s: entropy per volume; mu without rest mass).
+    Per volume, not per mass: F -> -P_pair(T) stays finite as d -> 0 in a pair plasma, so
+    P = d F_d - F and dP/dd = d F_dd carry no 1/d cancellation."""
     n = d / AMU
     kt = K_BOLTZMANN * temp
     beta = kt / MC2
@@ -285,16 +290,13 @@ def free_energy_derivs(d, temp):
     _species(-eta - 2.0 / beta, beta, kt, g, -1.0)
     p, s, pmm, pmt, ptt = g[0], g[2], g[3], g[4], g[5]
     mu = eta * kt
-    pn = n / pmm                      # dP/dn|_T = n dmu/dn
-    pt_n = s - n * pmt / pmm          # dP/dT|_n
-    st_n = ptt - pmt * pmt / pmm      # ds/dT|_n
     out = np.empty(7)
-    out[0] = (mu * n - p) / d
-    out[1] = p / (d * d)
-    out[2] = -s / d
-    out[3] = pn / AMU / (d * d) - 2.0 * p / (d * d * d)
-    out[4] = pt_n / (d * d)
-    out[5] = -st_n / d
+    out[0] = mu * n - p
+    out[1] = mu / AMU
+    out[2] = -s
+    out[3] = 1.0 / (pmm * AMU * AMU)
+    out[4] = -pmt / (pmm * AMU)
+    out[5] = -(ptt - pmt * pmt / pmm)
     out[6] = eta
     return out
 
@@ -317,6 +319,6 @@ def pair_gas_exact(rho, temp, ye):
     t = np.ascontiguousarray(temp.ravel())
     r = free_energy_grid(np.ascontiguousarray(d), t)
     f, fd, ft = r[:, 0], r[:, 1], r[:, 2]
-    p = d * d * fd
-    e = ye * (f - t * ft)
+    p = d * fd - f
+    e = ye * (f - t * ft) / d
     return p.reshape(rho.shape), e.reshape(rho.shape), r[:, 6].reshape(rho.shape)

@@ -4,12 +4,12 @@ On a cell [d_i, d_i+1] x [T_j, T_j+1] the interpolant is the tensor product of 1
 Hermite polynomials matching f, f', f'' at both ends (Timmes & Swesty 2000, eqs. 14-17):
   psi0(z) = 1 - 10 z^3 + 15 z^4 - 6 z^5,  psi1(z) = z - 6 z^3 + 8 z^4 - 3 z^5,
   psi2(z) = (z^2 - 3 z^3 + 3 z^4 - z^5) / 2.
-It is C^2 across cells, so P = d^2 f_d, e = ye (f - T f_T) and the sound speed are
+It is C^2 across cells, so P = d F_d - F, e = (F - T F_T) / rho and the sound speed are
 continuous; every derivative below is the exact derivative of the interpolant, hence
 thermodynamically consistent (Maxwell relations hold to round-off).
 
-Totals (per gram, d = rho ye):
-  electrons+positrons  P = d^2 f_d,  e = ye (f - T f_T),  s = -ye f_T
+Totals (per gram; d = rho ye; F = pair free energy per volume):
+  electrons+positrons  P = d F_d - F,  e = (F - T F_T) / rho,  s = -F_T / rho
   ions (ideal)          P = rho R T,  e = 3/2 R T,  R = k / (abar m_u)
   radiation             P = a T^4 / 3,  e = a T^4 / rho,  s = 4 a T^3 / (3 rho)
 Out of the table the edge cell's polynomial is extrapolated (consistent but inaccurate).
@@ -168,27 +168,27 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
         for l in range(order + 1 - m):
             f[m, l] = _dot6(wy, l, v)
     t = temp
-    d2 = d * d
     ye2 = ye * ye
     at3 = arad * t * t * t
-    # pressure
-    out[0] = d2 * f[1, 0] + rho * rgas * t + at3 * t / 3.0
-    out[1] = ye * (2.0 * d * f[1, 0] + d2 * f[2, 0]) + rgas * t
-    out[2] = d2 * f[1, 1] + rho * rgas + 4.0 * at3 / 3.0
+    # pair gas from F per volume: P = d F_d - F, E = F - T F_T, e = E / rho
+    ev = f[0, 0] - t * f[0, 1]
+    evd = f[1, 0] - t * f[1, 1]
+    r2 = rho * rho
+    out[0] = d * f[1, 0] - f[0, 0] + rho * rgas * t + at3 * t / 3.0
+    out[1] = ye * d * f[2, 0] + rgas * t
+    out[2] = d * f[1, 1] - f[0, 1] + rho * rgas + 4.0 * at3 / 3.0
+    out[6] = ev / rho + 1.5 * rgas * t + at3 * t / rho
+    out[7] = ye * evd / rho - ev / r2 - at3 * t / r2
+    out[8] = -t * f[0, 2] / rho + 1.5 * rgas + 4.0 * at3 / rho
     if order == 3:
-        out[3] = ye2 * (2.0 * f[1, 0] + 4.0 * d * f[2, 0] + d2 * f[3, 0])
-    if order == 3:
-        out[4] = ye * (2.0 * d * f[1, 1] + d2 * f[2, 1]) + rgas
-        out[5] = d2 * f[1, 2] + 4.0 * arad * t * t
-    # specific energy
-    out[6] = ye * (f[0, 0] - t * f[0, 1]) + 1.5 * rgas * t + at3 * t / rho
-    out[7] = ye2 * (f[1, 0] - t * f[1, 1]) - at3 * t / (rho * rho)
-    out[8] = -ye * t * f[0, 2] + 1.5 * rgas + 4.0 * at3 / rho
-    if order == 3:
-        out[9] = ye2 * ye * (f[2, 0] - t * f[2, 1]) + 2.0 * at3 * t / (rho * rho * rho)
-        out[10] = -ye2 * t * f[1, 2] - 4.0 * at3 / (rho * rho)
-        out[11] = -ye * (f[0, 2] + t * f[0, 3]) + 12.0 * arad * t * t / rho
-    out[12] = -ye * f[0, 1] + 4.0 * at3 / (3.0 * rho)
+        out[3] = ye2 * (f[2, 0] + d * f[3, 0])
+        out[4] = ye * d * f[2, 1] + rgas
+        out[5] = d * f[1, 2] - f[0, 2] + 4.0 * arad * t * t
+        out[9] = (ye2 * (f[2, 0] - t * f[2, 1]) / rho - 2.0 * ye * evd / r2 + 2.0 * ev / (r2 * rho)
+                  + 2.0 * at3 * t / (r2 * rho))
+        out[10] = -ye * t * f[1, 2] / rho + t * f[0, 2] / r2 - 4.0 * at3 / r2
+        out[11] = -(f[0, 2] + t * f[0, 3]) / rho + 12.0 * arad * t * t / rho
+    out[12] = -f[0, 1] / rho + 4.0 * at3 / (3.0 * rho)
 
 
 @njit(cache=True, inline="always")
@@ -229,19 +229,18 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, res):
 @njit(cache=True, inline="always")
 def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
     """Energy (mode 0) or pressure (mode 1) at T node j and the fixed d (weights wx)."""
+    f0 = 0.0
+    f1 = 0.0
+    t2 = temp * temp
     if mode == 0:
-        f0 = 0.0
-        f1 = 0.0
         for a in range(6):
             f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
             f1 += wx[0, a] * tab[i + (a % 2), j, a // 2, 1]
-        t2 = temp * temp
-        return ye * (f0 - temp * f1) + 1.5 * rgas * temp + arad * t2 * t2 / rho
-    fd = 0.0
+        return (f0 - temp * f1) / rho + 1.5 * rgas * temp + arad * t2 * t2 / rho
     for a in range(6):
-        fd += wx[1, a] * tab[i + (a % 2), j, a // 2, 0]
-    t2 = temp * temp
-    return d * d * fd + rho * rgas * temp + arad * t2 * t2 / 3.0
+        f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
+        f1 += wx[1, a] * tab[i + (a % 2), j, a // 2, 0]
+    return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0
 
 
 @njit(cache=True)
@@ -302,10 +301,15 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     v = sc.v0
     cm = sc.cm
     _gather(tab, i, j, cm)
-    _contract_d(cm, wx, mode, v)  # mode 0: f(d, T) slots; mode 1: f_d(d, T) slots
+    _contract_d(cm, wx, 0, v)  # F(d, T) slots
+    if mode == 1:
+        v1 = sc.v1
+        _contract_d(cm, wx, 1, v1)  # F_d(d, T) slots
+        for b in range(6):
+            v[b] = d * v1[b] - v[b]  # P_pair = d F_d - F
     tj = tn[j]
     dy = tn[j + 1] - tj
-    # the target as a quintic in z = (T - T_j) / dT: monomial coefficients c of f (or f_d)
+    # the target as a quintic in z = (T - T_j) / dT: monomial coefficients c of F (or P_pair)
     c = sc.q
     for k in range(6):
         c[k] = 0.0
@@ -317,17 +321,17 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     tau = tj / dy
     t2 = tj * tj
     if mode == 0:
-        # e = ye (f - (tau + z) df/dz) + 3/2 R (T_j + dT z) + a (T_j + dT z)^4 / rho
+        # e = (F - (tau + z) dF/dz) / rho + 3/2 R (T_j + dT z) + a (T_j + dT z)^4 / rho
         for k in range(6):
             nxt = c[k + 1] if k < 5 else 0.0
-            poly[k] = ye * ((1.0 - k) * c[k] - tau * (k + 1) * nxt)
+            poly[k] = ((1.0 - k) * c[k] - tau * (k + 1) * nxt) / rho
         poly[0] += 1.5 * rgas * tj
         poly[1] += 1.5 * rgas * dy
         rad = arad / rho
     else:
-        # P = d^2 f_d + rho R (T_j + dT z) + a (T_j + dT z)^4 / 3
+        # P = (d F_d - F) + rho R (T_j + dT z) + a (T_j + dT z)^4 / 3
         for k in range(6):
-            poly[k] = d * d * c[k]
+            poly[k] = c[k]
         poly[0] += rho * rgas * tj
         poly[1] += rho * rgas * dy
         rad = arad / 3.0

@@ -1,11 +1,11 @@
 """Helmholtz free-energy table of the electron-positron gas (Timmes & Swesty 2000).
 
 Nodes are log-spaced in d = rho ye (g/cm^3) and T (K).  Each node stores the nine
-derivatives a biquintic Hermite interpolant needs,
-  f, f_d, f_dd, f_T, f_dT, f_ddT, f_TT, f_dTT, f_ddTT   (array [i_d, i_T, d-order, T-order]).
-f ... f_TT come exactly from the quadrature (``fermi.free_energy_derivs``); the three
+derivatives of the free energy per volume F(d, T) a biquintic Hermite interpolant needs,
+  F, F_d, F_dd, F_T, F_dT, F_ddT, F_TT, F_dTT, F_ddTT  (array [i_d, i_T, d-order, T-order]).
+F ... F_TT come exactly from the quadrature (``fermi.free_energy_derivs``); the three
 mixed higher derivatives are 2nd-order central differences in T (relative step 1e-3) of the
-exact f_dd and f_dT -- they only shape the interpolant between nodes, so their ~1e-6 error
+exact F_dd and F_dT -- they only shape the interpolant between nodes, so their ~1e-6 error
 does not enter consistency.  Built once (~10-30 s on 2 cores) and cached at
 ``$XDG_CACHE_HOME/isfaa/eos/helm_<hash>.npz`` (``~/.cache`` by default), written
 atomically; the hash covers the grid parameters and ``TABLE_VERSION``.
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-TABLE_VERSION = 4
+TABLE_VERSION = 5
 FD_STEP = 1e-3
 
 
@@ -53,7 +53,7 @@ class HelmTable:
     grid: TableGrid
     d: np.ndarray       # node densities d = rho ye
     t: np.ndarray       # node temperatures
-    data: np.ndarray    # (nd, nt, 3, 3): d^p T^q derivatives of f
+    data: np.ndarray    # (nd, nt, 3, 3): d^p T^q derivatives of F
     build_seconds: float
 
 
@@ -74,7 +74,7 @@ def build_table(grid: TableGrid) -> HelmTable:
     c, up, dn = r[0], r[1], r[2]
     dt = h * tt
     data = np.empty((nd, nt, 3, 3))
-    # r columns: f, f_d, f_T, f_dd, f_dT, f_TT, eta
+    # r columns: F, F_d, F_T, F_dd, F_dT, F_TT, eta
     data[..., 0, 0] = c[..., 0]
     data[..., 1, 0] = c[..., 1]
     data[..., 2, 0] = c[..., 3]
