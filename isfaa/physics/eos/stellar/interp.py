@@ -247,8 +247,8 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
 def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
-    (jguess < 0) from the ideal-gas-plus-radiation estimate, then bracketed Newton on the
-    cell's quintic.  Below the value at the lowest node: T_min; above the highest: T_max."""
+    (jguess < 0) from an ideal-gas/radiation estimate of the excess over the T_min value,
+    then bracketed Newton on the cell's quintic.  Below the value at the lowest node: T_min; above the highest: T_max."""
     tn = gt[2:]
     nt = tn.size
     d = rho * ye
@@ -256,16 +256,21 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     wx = sc.wx
     _weights(zx, dx, 1, wx)
     if jguess < 0:
-        # ideal ions + electrons + radiation: an upper bound on T (degeneracy only adds u, P)
-        rtot = rgas + ye * _K_OVER_MU
+        # the value at T_min (the degenerate floor), then the thermal excess over it as an
+        # ideal gas (ions + half the electrons) or radiation: a start within a few cells
+        v_min = _node_value(tab, i, 0, wx, d, rho, tn[0], ye, rgas, arad, mode)
+        if target <= v_min:
+            return tn[0]
+        excess = target - v_min
+        rtot = rgas + 0.5 * ye * _K_OVER_MU
         if mode == 0:
-            t_id = target / (1.5 * rtot)
-            t_rad = math.sqrt(math.sqrt(target * rho / arad)) if arad > 0.0 else t_id
+            t_id = tn[0] + excess / (1.5 * rtot)
+            t_rad = math.sqrt(math.sqrt(excess * rho / arad)) if arad > 0.0 else t_id
         else:
-            t_id = target / (rho * rtot)
-            t_rad = math.sqrt(math.sqrt(3.0 * target / arad)) if arad > 0.0 else t_id
+            t_id = tn[0] + excess / (rho * rtot)
+            t_rad = math.sqrt(math.sqrt(3.0 * excess / arad)) if arad > 0.0 else t_id
         t0 = min(t_id, t_rad)
-        jguess = int(math.floor((math.log10(max(t0, 1e-300)) - gt[0]) * gt[1])) if t0 > 0.0 else 0
+        jguess = int(math.floor((math.log10(t0) - gt[0]) * gt[1]))
     j0 = min(max(jguess, 0), nt - 2)
     if _node_value(tab, i, j0, wx, d, rho, tn[j0], ye, rgas, arad, mode) <= target:
         lo = j0
