@@ -155,14 +155,21 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     j, zy, dy = _locate(temp, gt[0], gt[1], gt[2:])
+    _weights(zx, dx, order, sc.wx)
+    _weights(zy, dy, order, sc.wy)
+    _gather(tab, i, j, sc.cm)
+    _full_cell(rho, temp, ye, rgas, arad, out, sc, order)
+
+
+@njit(cache=True)
+def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
+    """_full given the cell data sc.cm and weights sc.wx, sc.wy (up to ``order``)."""
+    d = rho * ye
     wx = sc.wx
     wy = sc.wy
-    _weights(zx, dx, order, wx)
-    _weights(zy, dy, order, wy)
     v = sc.v0
     f = sc.f  # f[m, l] = d^m T^l derivative
     cm = sc.cm
-    _gather(tab, i, j, cm)
     for m in range(order + 1):
         _contract_d(cm, wx, m, v)
         for l in range(order + 1 - m):
@@ -254,13 +261,13 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     wx = sc.wx
-    _weights(zx, dx, 1, wx)
+    _weights(zx, dx, 3, wx)
     if jguess < 0:
         # the value at T_min (the degenerate floor), then the thermal excess over it as an
         # ideal gas (ions + half the electrons) or radiation: a start within a few cells
         v_min = _node_value(tab, i, 0, wx, d, rho, tn[0], ye, rgas, arad, mode)
         if target <= v_min:
-            return tn[0]
+            return tn[0], i, -1
         excess = target - v_min
         rtot = rgas + 0.5 * ye * _K_OVER_MU
         if mode == 0:
@@ -280,7 +287,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
             if _node_value(tab, i, hi, wx, d, rho, tn[hi], ye, rgas, arad, mode) > target:
                 break
             if hi == nt - 1:
-                return tn[nt - 1]
+                return tn[nt - 1], i, -1
             lo = hi
             step *= 2
             hi = min(lo + step, nt - 1)
@@ -290,7 +297,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
         step = 1
         while True:
             if lo < 0:
-                return tn[0]
+                return tn[0], i, -1
             if _node_value(tab, i, lo, wx, d, rho, tn[lo], ye, rgas, arad, mode) <= target:
                 break
             hi = lo
@@ -367,7 +374,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
             z = new
             break
         z = new
-    return tj + dy * z
+    return tj + dy * z, i, j
 
 
 @njit(cache=True, parallel=True)
@@ -384,7 +391,7 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
             jg = int(math.floor((math.log10(tguess[k]) - lt0) * inv))
             if jg > nt - 2:
                 jg = -1
-        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, mode, jg, sc)
+        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, mode, jg, sc)[0]
 
 
 @njit(cache=True, parallel=True)
@@ -403,8 +410,14 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
             if jg > nt - 2:
                 jg = -1
         r = rho[k]
-        t = _invert_point(tab, gd, gt, r, u[k], ye, rgas, arad, 0, jg, sc)
-        _full(tab, gd, gt, r, t, ye, rgas, arad, q, sc, 3)
+        t, i, j = _invert_point(tab, gd, gt, r, u[k], ye, rgas, arad, 0, jg, sc)
+        if j < 0:
+            _full(tab, gd, gt, r, t, ye, rgas, arad, q, sc, 3)
+        else:  # reuse the inversion's cell data and d weights
+            tj = gt[2 + j]
+            dy = gt[3 + j] - tj
+            _weights((t - tj) / dy, dy, 3, sc.wy)
+            _full_cell(r, t, ye, rgas, arad, q, sc, 3)
         c2, c2_r, c2_t = _sound(q, r)
         et = q[8]
         c = math.sqrt(c2) if c2 > 0.0 else 0.0
