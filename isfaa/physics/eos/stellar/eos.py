@@ -34,11 +34,20 @@ class StellarEOS:
     """Fully ionised stellar plasma at (rho, T) or (rho, u), CGS.
 
     P = P_ion + P_pair + P_rad,  e = 3/2 k T / (abar m_u) + e_pair + a T^4 / rho.
-    The pair part interpolates a biquintic Hermite table of the Helmholtz free energy
-    in (rho ye, T) (Timmes & Swesty 2000, ApJS 126, 501), so all derivatives are exact
-    derivatives of one interpolant (thermodynamically consistent).  Table range
-    rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (see ``TableGrid``); the inversion
-    T(rho, u) is clamped to it.  ``coulomb=True`` (plasma corrections) is not implemented.
+    Ions: ideal gas.  Electrons + positrons: Fermi gas of arbitrary degeneracy and
+    relativity (Cox & Giuli 1968 ch. 24), through a biquintic Hermite table of the pair
+    free energy per volume F(rho ye, T) (Timmes & Swesty 2000, ApJS 126, 501; the table
+    is computed by our own Fermi-Dirac quadrature, ``fermi.py``, and cached on disk), so
+    every derivative is an exact derivative of one interpolant (thermodynamically
+    consistent).  Energies exclude the rest mass of the net electrons and count 2 m_e c^2
+    per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
+    drops it).  ``coulomb=True`` (plasma corrections) is not implemented.
+
+    Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Outside
+    it the edge cell's polynomial is extrapolated (consistent, inaccurate); the
+    inversions T(rho, u), T(rho, P) are clamped to [T_min, T_max].  In cold degenerate
+    matter u and P barely depend on T, so T(rho, u) is determined only to
+    ~1e-14 / (d ln u / d ln T) and ``internal_energy(rho, P)`` is ill-conditioned.
     """
 
     composition: Composition
@@ -131,7 +140,8 @@ class StellarEOS:
         return out.reshape(shape)
 
     def internal_energy(self, rho, pressure):
-        """u giving ``pressure`` at ``rho``: T from P at fixed rho, then u(rho, T)."""
+        """u giving ``pressure`` at ``rho``: T from P at fixed rho, then u(rho, T)
+        (P below P(rho, T_min), e.g. a cold degenerate star's pressure: u at T_min)."""
         t = self.temperature_from_pressure(rho, pressure)
         return self.thermo(rho, t).energy
 
