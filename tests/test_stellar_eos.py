@@ -185,6 +185,21 @@ def test_maxwell_relation(eos):
     assert np.all(np.abs(s.du_drho - rhs) <= 1e-10 * s.pressure / STATES_RHO**2)
 
 
+def test_entropy_is_consistent(eos, sph_states):
+    """T ds = du at fixed rho and ds/drho|_T = -(dP/dT) / rho^2 (Maxwell), by central
+    differences of the entropy (ions: Sackur-Tetrode; pairs and radiation: -F_T / rho).
+    States with d ln u / d ln T > 0.05: in cold degenerate matter -F_T is a tiny
+    derivative of a huge F and its finite differences are round-off."""
+    rho, _, temp = sph_states
+    s = eos.thermo(rho, temp)
+    ds_dt = central(lambda t: eos.thermo(rho, t).entropy, temp)
+    ds_drho = central(lambda r: eos.thermo(r, temp).entropy, rho)
+    # FD round-off: s carries ~1e-14 relative noise -> ~1e-8 of s / T over the 2e-6 step
+    assert np.all(np.abs(ds_dt - s.du_dT / temp) <= 1e-6 * s.du_dT / temp + 1e-7 * s.entropy / temp)
+    assert np.all(np.abs(ds_drho + s.dp_dT / rho**2) <= 1e-6 * np.abs(s.dp_dT) / rho**2
+                  + 1e-7 * s.entropy / rho)
+
+
 def test_thermo_derivatives_match_finite_differences(eos):
     s = eos.thermo(STATES_RHO, STATES_T)
     fd = {

@@ -1,6 +1,7 @@
 """Stellar EOS: ideal ions + electron-positron Fermi gas (Helmholtz table) + radiation."""
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,7 +65,8 @@ class StellarEOS:
         object.__setattr__(self, "_table", load_table(self.grid))
 
     # -- internals ---------------------------------------------------------------------
-    def _args(self):
+    @functools.cached_property
+    def _kernel_args(self):
         tab = self._table
         g = tab.grid
         gd = np.concatenate(([g.log_d_min, g.per_decade_d], tab.d))
@@ -86,28 +88,26 @@ class StellarEOS:
         b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
         return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
 
-    def _ion_entropy(self, rho, temp):
-        """Sackur-Tetrode entropy of the ideal ion mixture (erg/g/K), no spin factors."""
-        s = np.zeros_like(rho)
-        kt = K_BOLTZMANN * temp
+    @functools.cached_property
+    def _ion_entropy0(self) -> float:
+        """s_ion = s_ion0 + R (3/2 ln T - ln rho): Sackur-Tetrode for the ideal ion mixture
+        (erg/g/K), s_ion0 = sum_i R_i [5/2 - ln(X_i / m_i) + 3/2 ln(2 pi m_i k / h^2)],
+        R_i = X_i k / m_i, m_i = A_i m_u; no spin factors."""
+        s0 = 0.0
         for name, x in self.composition.mass_fractions.items():
-            a = NUCLIDES[name][0]
-            m = a * AMU
-            n = rho * x / m
-            lam3 = (H_PLANCK / np.sqrt(2.0 * np.pi * m * kt)) ** 3
-            s += n * K_BOLTZMANN * (2.5 - np.log(n * lam3)) / rho
-        return s
+            m = NUCLIDES[name][0] * AMU
+            r_i = x * K_BOLTZMANN / m
+            s0 += r_i * (2.5 - np.log(x / m) + 1.5 * np.log(2.0 * np.pi * m * K_BOLTZMANN / H_PLANCK**2))
+        return float(s0)
 
     # -- public API --------------------------------------------------------------------
     def thermo(self, rho, temp) -> ThermoState:
         """All quantities at density rho (g/cm^3) and temperature T (K)."""
         shape, (r, t) = self._flat(rho, temp)
-        res = np.empty((r.size, 9))
-        thermo_kernel(*self._args()[:3], r, t, *self._args()[3:], res)
-        s = res[:, 2] + self._ion_entropy(r, t)
-        cols = [res[:, k].reshape(shape) for k in range(9)]
-        return ThermoState(cols[0], cols[1], s.reshape(shape), cols[3], cols[4], cols[5], cols[6],
-                           cols[7], cols[8])
+        res = np.empty((9, r.size))
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
+        thermo_kernel(tab, gd, gt, r, t, ye, rgas, arad, self._ion_entropy0, res)
+        return ThermoState(*(res[k].reshape(shape) for k in range(9)))
 
     def temperature(self, rho, u, t_guess=None):
         """T with e(rho, T) = u; u below e(rho, T_min) gives T_min (degenerate floor),
@@ -115,7 +115,7 @@ class StellarEOS:
         shape, (r, uu) = self._flat(rho, u)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         out = np.empty_like(r)
-        tab, gd, gt, ye, rgas, arad = self._args()
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
         invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, 0, tg, out)
         return out.reshape(shape)
 
@@ -125,17 +125,17 @@ class StellarEOS:
         c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho)."""
         shape, (r, uu) = self._flat(rho, u)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
-        res = np.empty((r.size, 7))
-        tab, gd, gt, ye, rgas, arad = self._args()
+        res = np.empty((7, r.size))
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
         state_kernel(tab, gd, gt, r, uu, ye, rgas, arad, tg, res)
-        c = [res[:, k].reshape(shape) for k in range(7)]
+        c = [res[k].reshape(shape) for k in range(7)]
         return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
 
     def temperature_from_pressure(self, rho, pressure):
         """T with P(rho, T) = pressure (clamped to the table's T range)."""
         shape, (r, p) = self._flat(rho, pressure)
         out = np.empty_like(r)
-        tab, gd, gt, ye, rgas, arad = self._args()
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
         invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, 1, np.zeros_like(r), out)
         return out.reshape(shape)
 

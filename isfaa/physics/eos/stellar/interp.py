@@ -214,23 +214,24 @@ def _sound(q, rho):
 
 
 @njit(cache=True, parallel=True)
-def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, res):
-    """res[:, k] = P, e, s(pair+rad), P_r, P_T, e_r, e_T, gamma1, c_s."""
+def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, s_ion0, res):
+    """res[:, k] = P, e, s, P_r, P_T, e_r, e_T, gamma1, c_s; s includes the ideal ions
+    s_ion = s_ion0 + R (3/2 ln T - ln rho) (Sackur-Tetrode, s_ion0 from the composition)."""
     for c in prange((rho.size + _CHUNK - 1) // _CHUNK):
       sc = _scratch()
       q = sc.q
       for k in range(c * _CHUNK, min(rho.size, (c + 1) * _CHUNK)):
         _full(tab, gd, gt, rho[k], temp[k], ye, rgas, arad, q, sc, 2)
         c2 = q[1] + q[2] * (q[0] / (rho[k] * rho[k]) - q[7]) / q[8]
-        res[k, 0] = q[0]
-        res[k, 1] = q[6]
-        res[k, 2] = q[12]
-        res[k, 3] = q[1]
-        res[k, 4] = q[2]
-        res[k, 5] = q[7]
-        res[k, 6] = q[8]
-        res[k, 7] = c2 * rho[k] / q[0]
-        res[k, 8] = math.sqrt(c2) if c2 > 0.0 else 0.0
+        res[0, k] = q[0]
+        res[1, k] = q[6]
+        res[2, k] = q[12] + s_ion0 + rgas * (1.5 * math.log(temp[k]) - math.log(rho[k]))
+        res[3, k] = q[1]
+        res[4, k] = q[2]
+        res[5, k] = q[7]
+        res[6, k] = q[8]
+        res[7, k] = c2 * rho[k] / q[0]
+        res[8, k] = math.sqrt(c2) if c2 > 0.0 else 0.0
 
 
 @njit(cache=True, inline="always")
@@ -396,7 +397,8 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
 
 @njit(cache=True, parallel=True)
 def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
-    """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho."""
+    """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho (rows
+    contiguous: res[c] is one field)."""
     lt0 = gt[0]
     inv = gt[1]
     nt = gt.size - 2
@@ -421,14 +423,14 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
         c2, c2_r, c2_t = _sound(q, r)
         et = q[8]
         c = math.sqrt(c2) if c2 > 0.0 else 0.0
-        res[k, 0] = q[0]
-        res[k, 1] = c
-        res[k, 2] = q[1] - q[2] * q[7] / et
-        res[k, 3] = q[2] / et
-        res[k, 4] = t
+        res[0, k] = q[0]
+        res[1, k] = c
+        res[2, k] = q[1] - q[2] * q[7] / et
+        res[3, k] = q[2] / et
+        res[4, k] = t
         if c > 0.0:
-            res[k, 5] = 0.5 * (c2_r - c2_t * q[7] / et) / c
-            res[k, 6] = 0.5 * c2_t / et / c
+            res[5, k] = 0.5 * (c2_r - c2_t * q[7] / et) / c
+            res[6, k] = 0.5 * c2_t / et / c
         else:
-            res[k, 5] = 0.0
-            res[k, 6] = 0.0
+            res[5, k] = 0.0
+            res[6, k] = 0.0
