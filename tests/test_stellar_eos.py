@@ -73,6 +73,17 @@ def test_composition_sum_tolerance():
         composition_from_spec("C12:0.500002,O16:0.5")
 
 
+def test_bad_inputs_raise(eos):
+    with pytest.raises(ValueError, match="density outside the table"):
+        eos.state(np.array([1e-9, 1.0]), np.array([1e15, 1e15]))  # rho ye = 5e-10 < 1e-6
+    with pytest.raises(ValueError, match="density outside the table"):
+        eos.thermo(np.array([1e14]), np.array([1e7]))  # rho ye = 5e13 > 1e12
+    with pytest.raises(ValueError, match="non-positive density"):
+        eos.state(np.array([0.0]), np.array([1e15]))
+    with pytest.raises(ValueError, match="non-finite second argument"):
+        eos.state(np.array([1.0]), np.array([np.nan]))
+
+
 def test_coulomb_not_implemented():
     with pytest.raises(NotImplementedError, match="coulomb"):
         StellarEOS(composition_from_spec(CO), coulomb=True)

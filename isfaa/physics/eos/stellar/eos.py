@@ -44,9 +44,10 @@ class StellarEOS:
     per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
     drops it).  ``coulomb=True`` (plasma corrections) is not implemented.
 
-    Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Outside
-    it the edge cell's polynomial is extrapolated (consistent, inaccurate); the
-    inversions T(rho, u), T(rho, P) are clamped to [T_min, T_max].  In cold degenerate
+    Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Densities
+    outside raise ValueError; temperatures outside are extrapolated by the edge cell's
+    polynomial in ``thermo`` (consistent, inaccurate), and the inversions T(rho, u),
+    T(rho, P) are clamped to [T_min, T_max].  In cold degenerate
     matter u and P barely depend on T, so T(rho, u) is determined only to
     ~1e-14 / (d ln u / d ln T) and ``internal_energy(rho, P)`` is ill-conditioned.
     """
@@ -84,9 +85,28 @@ class StellarEOS:
         return float(self._table.t[-1])
 
     @staticmethod
-    def _flat(*arrays):
+    def _flat(*arrays, positive=(True, True)):
+        """Broadcast and flatten; ValueError unless finite (and > 0 where ``positive``)."""
         b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+        for k, (x, pos) in enumerate(zip(b, positive)):
+            bad = ~np.isfinite(x) | (x <= 0.0) if pos else ~np.isfinite(x)
+            if bad.any():
+                what = ("density", "second argument")[min(k, 1)]
+                raise ValueError(f"StellarEOS: {bad.sum()} non-finite{' or non-positive' if pos else ''} "
+                                 f"{what} value(s), e.g. {x[bad].ravel()[0]!r}")
         return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
+
+    def _check_density(self, rho):
+        """ValueError if rho ye leaves the table (extrapolation would be garbage)."""
+        d_lo, d_hi = self._table.d[0], self._table.d[-1]
+        ye = self.composition.ye
+        lo, hi = rho.min(initial=np.inf) * ye, rho.max(initial=-np.inf) * ye
+        if lo < d_lo * (1.0 - 1e-12) or hi > d_hi * (1.0 + 1e-12):
+            raise ValueError(f"StellarEOS: density outside the table, rho in [{lo / ye:.3g}, "
+                             f"{hi / ye:.3g}] g/cm^3 but rho ye must lie in [{d_lo:.3g}, {d_hi:.3g}]; "
+                             f"widen it with StellarEOS(..., grid=TableGrid(log_d_min=..., "
+                             f"log_d_max=...)) or floor the density")
+        return rho
 
     @functools.cached_property
     def _ion_entropy0(self) -> float:
@@ -104,6 +124,7 @@ class StellarEOS:
     def thermo(self, rho, temp) -> ThermoState:
         """All quantities at density rho (g/cm^3) and temperature T (K)."""
         shape, (r, t) = self._flat(rho, temp)
+        self._check_density(r)
         res = np.empty((9, r.size))
         tab, gd, gt, ye, rgas, arad = self._kernel_args
         thermo_kernel(tab, gd, gt, r, t, ye, rgas, arad, self._ion_entropy0, res)
@@ -112,7 +133,8 @@ class StellarEOS:
     def temperature(self, rho, u, t_guess=None):
         """T with e(rho, T) = u; u below e(rho, T_min) gives T_min (degenerate floor),
         above e(rho, T_max) gives T_max.  ``t_guess`` (optional) skips the cell search."""
-        shape, (r, uu) = self._flat(rho, u)
+        shape, (r, uu) = self._flat(rho, u, positive=(True, False))
+        self._check_density(r)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         out = np.empty_like(r)
         tab, gd, gt, ye, rgas, arad = self._kernel_args
@@ -123,7 +145,8 @@ class StellarEOS:
         """SPH interface: P, c_s, (dP/drho)_u = P_rho - P_T u_rho/u_T, (dP/du)_rho = P_T/u_T,
         T, and (dc/drho)_u, (dc/du)_rho (exact derivatives of the interpolant, with
         c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho)."""
-        shape, (r, uu) = self._flat(rho, u)
+        shape, (r, uu) = self._flat(rho, u, positive=(True, False))
+        self._check_density(r)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         res = np.empty((7, r.size))
         tab, gd, gt, ye, rgas, arad = self._kernel_args
@@ -134,6 +157,7 @@ class StellarEOS:
     def temperature_from_pressure(self, rho, pressure):
         """T with P(rho, T) = pressure (clamped to the table's T range)."""
         shape, (r, p) = self._flat(rho, pressure)
+        self._check_density(r)
         out = np.empty_like(r)
         tab, gd, gt, ye, rgas, arad = self._kernel_args
         invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, 1, np.zeros_like(r), out)

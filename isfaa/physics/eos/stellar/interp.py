@@ -59,14 +59,14 @@ def _compose(c, inner):
 _MONO = _monomials()
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _scratch():
     """Per-chunk work arrays (allocated once per chunk, not per state)."""
     return Scratch(np.empty((4, 6)), np.empty((4, 6)), np.empty(6), np.empty(6),
                    np.empty((4, 4)), np.empty((6, 6)), np.empty(13), np.empty(6))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _psi_all(z, m, out, off, sg, d1, d2, scale):
     """Write the m-th derivative of (psi0, psi1, psi2)(z), times (scale, sg d1 scale,
     d2 scale) -- the slot weights -- to out[off], out[off + 2], out[off + 4]."""
@@ -92,7 +92,7 @@ def _psi_all(z, m, out, off, sg, d1, d2, scale):
     out[off + 4] = d2 * p2 * scale
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _weights(z, delta, mmax, w):
     """w[m, slot]: weight of nodal datum slot (0: v_lo, 1: v_hi, 2: v'_lo, 3: v'_hi,
     4: v''_lo, 5: v''_hi) in the m-th physical derivative of the interpolant."""
@@ -107,7 +107,7 @@ def _weights(z, delta, mmax, w):
         scale /= delta
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _locate(x, log_lo, inv_dlog, nodes):
     n = nodes.size
     i = int(math.floor((math.log10(x) - log_lo) * inv_dlog))
@@ -124,7 +124,7 @@ def _locate(x, log_lo, inv_dlog, nodes):
     return i, (x - nodes[i]) / delta, delta
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _gather(tab, i, j, cm):
     """cm[a, b] = tab[i + a%2, j + b%2, a//2, b//2]: the 36 nodal data of cell (i, j)."""
     for a in range(6):
@@ -134,7 +134,7 @@ def _gather(tab, i, j, cm):
             cm[a, b] = tab[ia, j + (b % 2), pa, b // 2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _contract_d(cm, wx, m, v):
     """v[b] = sum_a wx[m, a] cm[a, b] (d-direction contracted, 6 T slots left)."""
     for b in range(6):
@@ -142,13 +142,13 @@ def _contract_d(cm, wx, m, v):
                 + wx[m, 3] * cm[3, b] + wx[m, 4] * cm[4, b] + wx[m, 5] * cm[5, b])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _dot6(w, l, v):
     return (w[l, 0] * v[0] + w[l, 1] * v[1] + w[l, 2] * v[2] + w[l, 3] * v[3]
             + w[l, 4] * v[4] + w[l, 5] * v[5])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     """out = [P, P_r, P_T, P_rr, P_rT, P_TT, e, e_r, e_T, e_rr, e_rT, e_TT, s_pair+rad]
     (sc: Scratch); order 2 skips the third f derivatives (out[3:6], out[9:12] left unset)."""
@@ -161,7 +161,7 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     _full_cell(rho, temp, ye, rgas, arad, out, sc, order)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
     """_full given the cell data sc.cm and weights sc.wx, sc.wy (up to ``order``)."""
     d = rho * ye
@@ -198,7 +198,7 @@ def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
     out[12] = -f[0, 1] / rho + 4.0 * at3 / (3.0 * rho)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _sound(q, rho):
     """c^2 and its (rho, T) derivatives from q = _full output:
     c^2 = P_r + P_T A / e_T,  A = P / rho^2 - e_r  (adiabatic, Gamma1 P / rho)."""
@@ -213,7 +213,7 @@ def _sound(q, rho):
     return c2, c2_r, c2_t
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, s_ion0, res):
     """res[:, k] = P, e, s, P_r, P_T, e_r, e_T, gamma1, c_s; s includes the ideal ions
     s_ion = s_ion0 + R (3/2 ln T - ln rho) (Sackur-Tetrode, s_ion0 from the composition)."""
@@ -234,7 +234,7 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, s_ion0, res):
         res[8, k] = math.sqrt(c2) if c2 > 0.0 else 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
     """Energy (mode 0) or pressure (mode 1) at T node j and the fixed d (weights wx)."""
     f0 = 0.0
@@ -251,7 +251,7 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
     return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
@@ -378,7 +378,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     return tj + dy * z, i, j
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
     """Vectorised _invert_point; tguess <= 0 means no guess."""
     lt0 = gt[0]
@@ -395,7 +395,7 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
         out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, mode, jg, sc)[0]
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
     """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho (rows
     contiguous: res[c] is one field)."""
