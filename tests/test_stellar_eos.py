@@ -10,7 +10,7 @@ import pytest
 
 from isfaa.physics.eos import Composition, EOSState, StellarEOS, composition_from_spec
 from isfaa.physics.eos.stellar.fermi import pair_gas_exact
-from isfaa.scenes.solutions.chandrasekhar import ColdElectronGas
+from isfaa.physics.eos.cold_electrons import ColdElectronGas
 from isfaa.units import A_RADIATION, AMU, K_BOLTZMANN
 
 CO = "C12:0.5,O16:0.5"

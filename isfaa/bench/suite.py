@@ -118,9 +118,31 @@ def _implicit(name):
     return run
 
 
+def bench_tree() -> None:
+    from .tree import bench_tree as run
+
+    run()
+
+
 BENCHMARKS = {"sedov": bench_sedov, "freefall": bench_freefall, "primitives": bench_primitives,
-              "eos": bench_eos}
+              "tree": bench_tree, "eos": bench_eos}
 IMPLICIT = {name: _implicit(name) for name in ("speed_accuracy", "implicit_box", "morton")}
+
+
+def _wd_equilibrium() -> None:
+    from .white_dwarf import bench_wd_equilibrium
+
+    bench_wd_equilibrium()
+
+
+def _wd_accretion() -> None:
+    from .white_dwarf import bench_wd_accretion
+
+    bench_wd_accretion()
+
+
+IMPLICIT["wd_equilibrium"] = _wd_equilibrium
+IMPLICIT["wd_accretion"] = _wd_accretion
 
 
 def run_benchmarks(names: list[str]) -> int:
