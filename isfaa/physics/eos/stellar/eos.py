@@ -1,0 +1,175 @@
+"""Stellar EOS: ideal ions + electron-positron Fermi gas (Helmholtz table) + radiation."""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
+from ..base import EOSState
+from .composition import NUCLIDES, Composition
+from .interp import invert_kernel, state_kernel, thermo_kernel
+from .table import HelmTable, TableGrid, load_table
+
+
+@dataclass
+class ThermoState:
+    """State at (rho, T), CGS.  ``energy`` is the specific internal energy without the
+    rest mass of the net electrons (pairs count 2 m_e c^2 each, as pynucastro/Helmholtz);
+    derivatives at fixed T (``*_drho``) or fixed rho (``*_dT``); ``du_dT`` = c_v."""
+
+    pressure: np.ndarray
+    energy: np.ndarray
+    entropy: np.ndarray
+    dp_drho: np.ndarray
+    dp_dT: np.ndarray
+    du_drho: np.ndarray
+    du_dT: np.ndarray
+    gamma1: np.ndarray
+    sound_speed: np.ndarray
+
+
+@dataclass(frozen=True)
+class StellarEOS:
+    """Fully ionised stellar plasma at (rho, T) or (rho, u), CGS.
+
+    P = P_ion + P_pair + P_rad,  e = 3/2 k T / (abar m_u) + e_pair + a T^4 / rho.
+    Ions: ideal gas.  Electrons + positrons: Fermi gas of arbitrary degeneracy and
+    relativity (Cox & Giuli 1968 ch. 24), through a biquintic Hermite table of the pair
+    free energy per volume F(rho ye, T) (Timmes & Swesty 2000, ApJS 126, 501; the table
+    is computed by our own Fermi-Dirac quadrature, ``fermi.py``, and cached on disk), so
+    every derivative is an exact derivative of one interpolant (thermodynamically
+    consistent).  Energies exclude the rest mass of the net electrons and count 2 m_e c^2
+    per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
+    drops it).  ``coulomb=True`` (plasma corrections) is not implemented.
+
+    Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Densities
+    outside raise ValueError; temperatures outside are extrapolated by the edge cell's
+    polynomial in ``thermo`` (consistent, inaccurate), and the inversions T(rho, u),
+    T(rho, P) are clamped to [T_min, T_max].  In cold degenerate
+    matter u and P barely depend on T, so T(rho, u) is determined only to
+    ~1e-14 / (d ln u / d ln T) and ``internal_energy(rho, P)`` is ill-conditioned.
+    """
+
+    composition: Composition
+    radiation: bool = True
+    coulomb: bool = False
+    grid: TableGrid = TableGrid()
+    name: str = "stellar"
+    _table: HelmTable = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.coulomb:
+            raise NotImplementedError("StellarEOS(coulomb=True): Coulomb corrections are not "
+                                      "implemented; use coulomb=False")
+        object.__setattr__(self, "_table", load_table(self.grid))
+
+    # -- internals ---------------------------------------------------------------------
+    @functools.cached_property
+    def _kernel_args(self):
+        tab = self._table
+        g = tab.grid
+        gd = np.concatenate(([g.log_d_min, g.per_decade_d], tab.d))
+        gt = np.concatenate(([g.log_t_min, g.per_decade_t], tab.t))
+        rgas = K_BOLTZMANN / (self.composition.abar * AMU)
+        arad = A_RADIATION if self.radiation else 0.0
+        return tab.data, gd, gt, float(self.composition.ye), rgas, arad
+
+    @property
+    def t_min(self) -> float:
+        return float(self._table.t[0])
+
+    @property
+    def t_max(self) -> float:
+        return float(self._table.t[-1])
+
+    @staticmethod
+    def _flat(*arrays, positive=(True, True)):
+        """Broadcast and flatten; ValueError unless finite (and > 0 where ``positive``)."""
+        b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in arrays))
+        for k, (x, pos) in enumerate(zip(b, positive)):
+            bad = ~np.isfinite(x) | (x <= 0.0) if pos else ~np.isfinite(x)
+            if bad.any():
+                what = ("density", "second argument")[min(k, 1)]
+                raise ValueError(f"StellarEOS: {bad.sum()} non-finite{' or non-positive' if pos else ''} "
+                                 f"{what} value(s), e.g. {x[bad].ravel()[0]!r}")
+        return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
+
+    def _check_density(self, rho):
+        """ValueError if rho ye leaves the table (extrapolation would be garbage)."""
+        d_lo, d_hi = self._table.d[0], self._table.d[-1]
+        ye = self.composition.ye
+        lo, hi = rho.min(initial=np.inf) * ye, rho.max(initial=-np.inf) * ye
+        if lo < d_lo * (1.0 - 1e-12) or hi > d_hi * (1.0 + 1e-12):
+            raise ValueError(f"StellarEOS: density outside the table, rho in [{lo / ye:.3g}, "
+                             f"{hi / ye:.3g}] g/cm^3 but rho ye must lie in [{d_lo:.3g}, {d_hi:.3g}]; "
+                             f"widen it with StellarEOS(..., grid=TableGrid(log_d_min=..., "
+                             f"log_d_max=...)) or floor the density")
+        return rho
+
+    @functools.cached_property
+    def _ion_entropy0(self) -> float:
+        """s_ion = s_ion0 + R (3/2 ln T - ln rho): Sackur-Tetrode for the ideal ion mixture
+        (erg/g/K), s_ion0 = sum_i R_i [5/2 - ln(X_i / m_i) + 3/2 ln(2 pi m_i k / h^2)],
+        R_i = X_i k / m_i, m_i = A_i m_u; no spin factors."""
+        s0 = 0.0
+        for name, x in self.composition.mass_fractions.items():
+            m = NUCLIDES[name][0] * AMU
+            r_i = x * K_BOLTZMANN / m
+            s0 += r_i * (2.5 - np.log(x / m) + 1.5 * np.log(2.0 * np.pi * m * K_BOLTZMANN / H_PLANCK**2))
+        return float(s0)
+
+    # -- public API --------------------------------------------------------------------
+    def thermo(self, rho, temp) -> ThermoState:
+        """All quantities at density rho (g/cm^3) and temperature T (K)."""
+        shape, (r, t) = self._flat(rho, temp)
+        self._check_density(r)
+        res = np.empty((9, r.size))
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
+        thermo_kernel(tab, gd, gt, r, t, ye, rgas, arad, self._ion_entropy0, res)
+        return ThermoState(*(res[k].reshape(shape) for k in range(9)))
+
+    def temperature(self, rho, u, t_guess=None):
+        """T with e(rho, T) = u; u below e(rho, T_min) gives T_min (degenerate floor),
+        above e(rho, T_max) gives T_max.  ``t_guess`` (optional) skips the cell search."""
+        shape, (r, uu) = self._flat(rho, u, positive=(True, False))
+        self._check_density(r)
+        tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
+        out = np.empty_like(r)
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
+        invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, 0, tg, out)
+        return out.reshape(shape)
+
+    def state(self, rho, u, t_guess=None) -> EOSState:
+        """SPH interface: P, c_s, (dP/drho)_u = P_rho - P_T u_rho/u_T, (dP/du)_rho = P_T/u_T,
+        T, and (dc/drho)_u, (dc/du)_rho (exact derivatives of the interpolant, with
+        c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho)."""
+        shape, (r, uu) = self._flat(rho, u, positive=(True, False))
+        self._check_density(r)
+        tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
+        res = np.empty((7, r.size))
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
+        state_kernel(tab, gd, gt, r, uu, ye, rgas, arad, tg, res)
+        c = [res[k].reshape(shape) for k in range(7)]
+        return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+
+    def temperature_from_pressure(self, rho, pressure):
+        """T with P(rho, T) = pressure (clamped to the table's T range)."""
+        shape, (r, p) = self._flat(rho, pressure)
+        self._check_density(r)
+        out = np.empty_like(r)
+        tab, gd, gt, ye, rgas, arad = self._kernel_args
+        invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, 1, np.zeros_like(r), out)
+        return out.reshape(shape)
+
+    def internal_energy(self, rho, pressure):
+        """u giving ``pressure`` at ``rho``: T from P at fixed rho, then u(rho, T)
+        (P below P(rho, T_min), e.g. a cold degenerate star's pressure: u at T_min)."""
+        t = self.temperature_from_pressure(rho, pressure)
+        return self.thermo(rho, t).energy
+
+    def isothermal_pressure(self, rho, temp):
+        """(P, dP/drho at fixed T), for 1D hydrostatic models."""
+        s = self.thermo(rho, temp)
+        return s.pressure, s.dp_drho
