@@ -22,7 +22,7 @@ from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
 from ..physics.eos.degenerate import DegenerateIdeal
 from ..physics.gravity import DEFAULT_OPENING_ANGLE
-from ..physics.eos.stellar import composition_from_spec
+from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars import cache
 from ..stars.hydrostatic import StarModel, model_of_mass
 from ..stars.placement import stretched_lattice
@@ -31,14 +31,15 @@ from ..units import G_NEWTON, M_SUN
 from .base import Scene, SceneSetup, make_physics
 
 CENTRAL_PARTICLES = 16  # rho_c, T_c: means over the particles nearest the centre of mass
-EOS_CHOICES = ("degenerate_ideal",)
+EOS_CHOICES = ("stellar", "degenerate_ideal")
 
 WHITE_DWARF_PARAMS = {
     "mass": Param(1.2, float, "Msun", "white-dwarf mass", positive=True),
     "composition": Param("C12:0.5,O16:0.5", str, "", "mass fractions, e.g. 'C12:0.5,O16:0.5'"),
     "temperature": Param(1e7, float, "K", "temperature of the isothermal initial model", positive=True),
     "n": Param(5000, int, "particles", "number of SPH particles", minimum=100),
-    "eos": Param("degenerate_ideal", str, "", "equation of state", choices=EOS_CHOICES),
+    "eos": Param("stellar", str, "", "equation of state: ions + e-/e+ Fermi gas + radiation (stellar), or "
+                 "cold electrons + ideal ions (degenerate_ideal)", choices=EOS_CHOICES),
     "softening": Param(None, float, "cm", "fixed gravitational softening (none = adaptive, h)",
                        positive=True, optional=True),
     "gravity": Param("tree", str, "", "self-gravity solver: Barnes-Hut tree or direct summation",
@@ -76,6 +77,8 @@ def make_star_eos(name: str, composition: str):
         comp = composition_from_spec(composition)
     except ValueError as err:
         raise ParameterError(f"parameter 'composition' = {composition!r}: {err}") from None
+    if name == "stellar":
+        return StellarEOS(comp)
     if name == "degenerate_ideal":
         return DegenerateIdeal(comp.mu_e, comp.abar)
     raise ParameterError(f"parameter 'eos' = {name!r} is not allowed; choose one of: {', '.join(EOS_CHOICES)}")

@@ -173,3 +173,7 @@ class StellarEOS:
         """(P, dP/drho at fixed T), for 1D hydrostatic models."""
         s = self.thermo(rho, temp)
         return s.pressure, s.dp_drho
+
+    def energy(self, rho, temp):
+        """Specific internal energy u(rho, T) (erg/g), for initial conditions."""
+        return self.thermo(rho, temp).energy
