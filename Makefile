@@ -1,19 +1,25 @@
 # Two commands do all the set-up on a fresh clone (see README):
-#   make run    builds .venv and runs the default job
+#   make run    builds .venv and runs the default campaign (results/default/: summary.csv, plots)
 #   make test   builds .venv (with test extras) and runs the test suite
 PYTHON ?= python3
 VENV   ?= .venv
 BIN     = $(VENV)/bin
 
-.PHONY: run test bench clean
+.PHONY: run smoke report test bench clean
 
 $(BIN)/.installed: pyproject.toml
 	$(PYTHON) -m venv $(VENV)
-	$(BIN)/python -m pip install --quiet -e '.[test]'
+	$(BIN)/python -m pip install --quiet -e '.[test,campaign]'
 	touch $@
 
 run: $(BIN)/.installed
-	$(BIN)/isfaa run sedov --out runs/sedov --force
+	$(BIN)/snakemake --cores 2 --config campaign=default
+
+smoke: $(BIN)/.installed
+	$(BIN)/snakemake --cores 2 --config campaign=smoke
+
+report: $(BIN)/.installed
+	$(BIN)/snakemake --cores 2 --config campaign=default --report results/default/report.html
 
 test: $(BIN)/.installed
 	$(BIN)/python -m pytest -q
@@ -22,4 +28,4 @@ bench: $(BIN)/.installed
 	$(BIN)/isfaa bench
 
 clean:
-	rm -rf $(VENV) runs
+	rm -rf $(VENV) runs results .snakemake

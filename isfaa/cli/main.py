@@ -28,6 +28,8 @@ def _parser() -> argparse.ArgumentParser:
     show = sub.add_parser("show", help="print a run's summary")
     show.add_argument("dir")
     show.add_argument("--json", action="store_true")
+    schema = sub.add_parser("schema", help="print the JSON schema of run parameters (or of campaign files)")
+    schema.add_argument("--campaign", action="store_true", help="the campaign-file schema instead")
     bench = sub.add_parser("bench", help="benchmarks of the engine (one line per figure)")
     bench.add_argument("names", nargs="*", help="benchmarks to run (default: all)")
     bench.add_argument("--threads", type=int)
@@ -108,6 +110,13 @@ def _cmd_show(args) -> int:
     return 0
 
 
+def _cmd_schema(args) -> int:
+    from ..campaign.schema import campaign_schema, parameter_schema
+
+    print(json.dumps(campaign_schema() if args.campaign else parameter_schema(), indent=2))
+    return 0
+
+
 def _cmd_bench(args) -> int:
     from ..bench.suite import run_benchmarks
 
@@ -115,7 +124,8 @@ def _cmd_bench(args) -> int:
     return run_benchmarks(args.names)
 
 
-COMMANDS = {"run": _cmd_run, "scenes": _cmd_scenes, "show": _cmd_show, "bench": _cmd_bench}
+COMMANDS = {"run": _cmd_run, "scenes": _cmd_scenes, "show": _cmd_show, "schema": _cmd_schema,
+            "bench": _cmd_bench}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -14,6 +14,10 @@ class NumericalInstability(RuntimeError):
     """The state became unphysical (NaN, negative density or energy)."""
 
 
+class ConvergenceFailure(NumericalInstability):
+    """The implicit solve failed even at the smallest allowed time step."""
+
+
 @dataclass
 class SimState:
     particles: ParticleSet

@@ -1,7 +1,10 @@
 """run.h5: the record of one run.
 
 Root attributes: scene, isfaa_version, integrator, kernel, eos, physics, dim,
-n_particles, units, status (running | finished | unstable | failed), status_reason.
+n_particles, units, status (running | finished | unstable | unconverged | failed),
+status_reason, status_step (the step that ended the run), status_time (its start time).
+"unstable": the state became unphysical; "unconverged": the implicit solve failed down
+to the smallest step; "failed": max_steps reached.  All three are results, not crashes.
 Groups: ``parameters`` (one attribute per resolved parameter, plus ``json``),
 ``timeseries`` (one dataset per column, one row per step, row 0 = initial state),
 ``snapshots`` (index, time, file), ``summary`` (wall time, steps, errors against the

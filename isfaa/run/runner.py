@@ -13,7 +13,7 @@ import numpy as np
 from .. import __version__
 from ..integrators import ExplicitKDK, SimState, TimestepControl
 from ..integrators.implicit import ImplicitTheta, NewtonOptions
-from ..integrators.state import NumericalInstability, StepRecord
+from ..integrators.state import ConvergenceFailure, NumericalInstability, StepRecord
 from ..io.gadget import read_snapshot, snapshot_name, write_snapshot
 from ..neighbours.manager import NeighbourManager
 from ..params import resolve
@@ -96,8 +96,10 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
                 rec.summary["wall_time"] = time.perf_counter() - wall0
                 _snapshot(job, setup, state, rec, next_index)
                 next_index += 1
+    except ConvergenceFailure as err:
+        return _finish(job, setup, integ, state, rec, wall0, "unconverged", f"step {state.step + 1}: {err}")
     except NumericalInstability as err:
-        return _finish(job, setup, integ, state, rec, wall0, "unstable", f"step {state.step}: {err}")
+        return _finish(job, setup, integ, state, rec, wall0, "unstable", f"step {state.step + 1}: {err}")
     finally:
         progress.close()
     return _finish(job, setup, integ, state, rec, wall0, "finished", "")
@@ -105,6 +107,9 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
 
 def _finish(job, setup, integ, state, rec, wall0, status, reason) -> RunRecord:
     rec.meta["status"], rec.meta["status_reason"] = status, reason
+    # the step that ended the run (the one that failed, or the last one) and its start time
+    rec.meta["status_step"] = state.step + (status in ("unstable", "unconverged"))
+    rec.meta["status_time"] = state.time
     series = rec.arrays()
     summary = {"wall_time": time.perf_counter() - wall0, "steps": state.step, "t_final": state.time,
                "n_snapshots": len(rec.snapshots), "neighbour_builds": integ.neighbour_builds}
@@ -138,7 +143,7 @@ def _new_record(job: Job, setup: SceneSetup) -> RunRecord:
         "eos": physics.eos.name if physics.eos is not None else "none",
         "physics": ",".join(physics.names), "dim": physics.kernel.dim,
         "n_particles": setup.particles.n, "units": setup.units.system,
-        "status": "running", "status_reason": "",
+        "status": "running", "status_reason": "", "status_step": 0, "status_time": 0.0,
         "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
     }
     return RunRecord(meta, dict(job.values))

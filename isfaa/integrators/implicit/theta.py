@@ -24,7 +24,7 @@ from ...physics.assembly import Physics
 from ...physics.density import smoothing_length
 from ...physics.jacobian import BlockJacobian
 from ...timing import Timers
-from ..state import NumericalInstability, SimState, StepRecord, check_state, permute_rates
+from ..state import ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_direct_solver
 from .newton import NewtonOptions, newton_solve
@@ -114,7 +114,7 @@ class ImplicitTheta:
             rejected += 1
             dt *= 0.5
             if dt < MIN_DT_FRACTION * dt_courant:
-                raise NumericalInstability(f"Newton failed to converge down to dt = {dt:.3e} "
+                raise ConvergenceFailure(f"Newton failed to converge down to dt = {dt:.3e} "
                                            f"({result.reason})")
         self._dt_prev = dt if rejected else None
         p = state.particles

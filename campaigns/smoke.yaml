@@ -1,0 +1,18 @@
+description: >-
+  CI-sized check of the whole chain (6 runs, about a minute on 2 cores): tiny Sedov and
+  free fall, explicit and implicit at K = 1 and 5.
+threads: 1
+resources: {mem_mb: 500, mem_mb_per_particle: 0.5, runtime: 5, runtime_per_particle: 0.01}
+groups:
+  - scene: sedov
+    fixed: {nx: 16, t_end: 0.04, snap_dt: 0.02}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        sweep: {courant_multiple: [1, 5]}
+  - scene: freefall
+    fixed: {n: 200, t_end: 0.2, snap_dt: 0.1}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        sweep: {courant_multiple: [1, 5]}

@@ -1,0 +1,27 @@
+description: >-
+  Speed against accuracy over K and theta for Sedov 2D, free fall 2D (errors against the
+  analytic solutions) and an isolated white dwarf (drift of the hydrostatic reference:
+  central density and temperature, energy).  The white_dwarf group needs that scene.
+threads: 2
+resources: {mem_mb: 1000, mem_mb_per_particle: 1.0, runtime: 20, runtime_per_particle: 0.05}
+groups:
+  - scene: sedov
+    fixed: {nx: 64, t_end: 0.1, snap_dt: 0.05}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        fixed: {jacobian_reuse: steps}
+        sweep: {courant_multiple: [1, 2, 5, 10, 20, 50], theta: [0.5, 0.75, 1.0]}
+  - scene: freefall
+    fixed: {n: 3000, t_end: 0.45, snap_dt: 0.05}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        sweep: {courant_multiple: [1, 2, 5, 10, 20, 50, 100], theta: [0.5, 0.75, 1.0]}
+  - scene: white_dwarf
+    fixed: {mass: 1.0, composition: "C12:0.5,O16:0.5", temperature: 1.0e7, n: 5000,
+            t_end: 10.0, snap_dt: 1.0, gravity: tree, relax: true}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        sweep: {courant_multiple: [1, 10, 100, 1000], theta: [0.5, 1.0]}

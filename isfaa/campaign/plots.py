@@ -1,0 +1,122 @@
+"""Campaign figures from ``summary.csv`` (and the runs' time series):
+
+``front``      wall time against error, one curve per scene and theta (implicit, K along
+               the curve), explicit runs as stars
+``stability``  run status over K x theta (Mdot x K when the group sweeps ``mdot``)
+``energy``     relative total-energy drift against time, every run of every group
+"""
+from __future__ import annotations
+
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..run.runfile import read_run
+
+# error against the analytic/reference solution, first key present per scene
+ERROR_KEYS = ("max_shell_error_at_0.9tc", "max_shell_error_to_0.75tc", "l1_density_error",
+              "shock_radius_rel_error", "reference_error", "energy_rel_error")
+STATUS_COLOURS = {"finished": "tab:green", "unconverged": "tab:orange", "unstable": "tab:red",
+                  "failed": "tab:purple", "running": "tab:gray"}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def error_key(rows: list[dict[str, Any]]) -> str | None:
+    present = {k for r in rows for k, v in r.items() if v is not None}
+    return next((k for k in ERROR_KEYS if k in present), None)
+
+
+def _by(rows, key):
+    out = defaultdict(list)
+    for r in rows:
+        out[r[key]].append(r)
+    return dict(out)
+
+
+def _panels(plt, n):
+    fig, axes = plt.subplots(1, max(n, 1), figsize=(5.2 * max(n, 1), 4.2), squeeze=False)
+    return fig, axes[0]
+
+
+def plot_front(rows: list[dict[str, Any]], out: Path) -> None:
+    plt = _pyplot()
+    groups = _by(rows, "group")
+    fig, axes = _panels(plt, len(groups))
+    for ax, (group, grows) in zip(axes, groups.items()):
+        key = error_key(grows)
+        ok = [r for r in grows if r["status"] == "finished" and key and r.get(key) is not None]
+        for theta, trows in sorted(_by([r for r in ok if r["integrator"] == "implicit"],
+                                       "theta").items(), key=lambda kv: str(kv[0])):
+            trows.sort(key=lambda r: r.get("courant_multiple") or 1)
+            x = [r["wall_time"] for r in trows]
+            y = [abs(r[key]) for r in trows]
+            ax.plot(x, y, "o-", label=f"implicit theta={theta}")
+            for r, xi, yi in zip(trows, x, y):
+                ax.annotate(f"K={r.get('courant_multiple', 1):g}", (xi, yi), fontsize=7,
+                            xytext=(3, 3), textcoords="offset points")
+        exp = [r for r in ok if r["integrator"] == "explicit"]
+        if exp:
+            ax.plot([r["wall_time"] for r in exp], [abs(r[key]) for r in exp], "k*", ms=12, label="explicit")
+        ax.set(xscale="log", yscale="log", xlabel="wall time [s]", ylabel=f"|{key}|" if key else "error",
+               title=f"{group} ({len(ok)}/{len(grows)} finished)")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def plot_stability(rows: list[dict[str, Any]], out: Path) -> None:
+    plt = _pyplot()
+    groups = _by([r for r in rows if r["integrator"] == "implicit"], "group")
+    fig, axes = _panels(plt, len(groups))
+    for ax, (group, grows) in zip(axes, groups.items()):
+        ykey = "mdot" if any(r.get("mdot") is not None for r in grows) else "theta"
+        xs = sorted({r.get("courant_multiple") or 1 for r in grows})
+        ys = sorted({r[ykey] for r in grows}, key=float)
+        for r in grows:
+            ax.scatter(xs.index(r.get("courant_multiple") or 1), ys.index(r[ykey]), s=500, marker="s",
+                       color=STATUS_COLOURS.get(r["status"], "k"))
+        ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
+        ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
+        ax.set(xlabel="K = dt / dt_Courant", ylabel="Mdot [Msun/yr]" if ykey == "mdot" else "theta",
+               title=group, xlim=(-0.5, len(xs) - 0.5), ylim=(-0.5, len(ys) - 0.5))
+    handles = [plt.Line2D([], [], marker="s", ls="", color=c, label=s) for s, c in STATUS_COLOURS.items()]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8)
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def plot_energy(rows: list[dict[str, Any]], results: Path, out: Path) -> None:
+    plt = _pyplot()
+    groups = _by(rows, "group")
+    fig, axes = _panels(plt, len(groups))
+    for ax, (group, grows) in zip(axes, groups.items()):
+        for r in grows:
+            s = read_run(Path(results) / r["run"]).arrays()
+            e = s["e_tot"]
+            label = r["integrator"] + ("" if r["integrator"] == "explicit" else
+                                       f" K={r.get('courant_multiple') or 1:g} th={r['theta']}")
+            ax.plot(s["t"], (e - e[0]) / abs(e[0]), lw=1, label=label,
+                    ls="-" if r["status"] == "finished" else ":")
+        ax.set(xlabel="t", ylabel="(E - E0) / |E0|", title=group)
+        ax.legend(fontsize=6, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def plot_all(rows: list[dict[str, Any]], results: Path, front: Path, stability: Path, energy: Path) -> None:
+    plot_front(rows, front)
+    plot_stability(rows, stability)
+    plot_energy(rows, results, energy)
