@@ -13,10 +13,10 @@ $(BIN)/.installed: pyproject.toml
 	touch $@
 
 run: $(BIN)/.installed
-	$(BIN)/snakemake --cores 2 --config campaign=default
+	$(BIN)/snakemake --profile profiles/local --config campaign=default
 
 smoke: $(BIN)/.installed
-	$(BIN)/snakemake --cores 2 --config campaign=smoke
+	$(BIN)/snakemake --profile profiles/local --config campaign=smoke
 
 report: $(BIN)/.installed
 	$(BIN)/snakemake --cores 2 --config campaign=default --report results/default/report.html

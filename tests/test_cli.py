@@ -142,3 +142,17 @@ def test_yt_loads_run_snapshot(tmp_path):
     order = np.argsort(snap.particles.ids)
     assert len(rho) == 24 * 24
     np.testing.assert_allclose(rho[np.argsort(ids)], snap.particles.rho[order], rtol=1e-12)
+
+
+def test_unconverged_run_is_a_recorded_result(tmp_path, capsys):
+    """An implicit run whose Newton solve fails down to the smallest step ends with status
+    'unconverged', the step and reason recorded, and exit 0 (a result, not a crash)."""
+    out = tmp_path / "run"
+    code = main(["run", "freefall", "--set", "n=100", "--set", "t_end=0.05", "--set", "integrator=implicit",
+                 "--set", "newton_max_iter=1", "--set", "newton_tol=1e-300", "--out", str(out), "--quiet"])
+    assert code == 0
+    assert "unconverged" in capsys.readouterr().err
+    with h5py.File(out / "run.h5") as f:
+        assert f.attrs["status"] == "unconverged" and f.attrs["status_step"] == 1
+        assert f.attrs["status_reason"].startswith("step 1: Newton failed to converge")
+        assert f["summary"].attrs["steps"] == 0

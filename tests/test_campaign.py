@@ -1,0 +1,224 @@
+"""Campaigns: schemas generated from isfaa.params, rejection of bad campaign files before
+any job (message naming the key), the Snakemake workflow (lint, dry run, a mini campaign
+SIGKILLed after its first run and resumed), and summary.csv equal to the runs' run.h5."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import h5py
+import jsonschema
+import pytest
+import yaml
+
+from isfaa.campaign.collect import read_csv
+from isfaa.campaign.plan import load_campaign, plan_campaign
+from isfaa.campaign.schema import CampaignError, campaign_schema, check, parameter_schema
+from isfaa.cli.main import main
+from isfaa.params import COMMON, ParameterError, resolve
+from isfaa.run.runfile import read_run
+from isfaa.scenes import available_scenes
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENES = available_scenes()
+GOOD = {"groups": [{"scene": "sedov", "fixed": {"nx": 8},
+                    "integrators": [{"integrator": "explicit"},
+                                    {"integrator": "implicit", "sweep": {"courant_multiple": [1, 5]}}]}]}
+
+
+def snakemake(*args, cwd, timeout=240, **kw):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(cwd), *args]
+    return subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=timeout, **kw)
+
+
+# -- schemas ----------------------------------------------------------------------
+def test_parameter_schema_is_generated_from_params(capsys):
+    schema = parameter_schema()
+    jsonschema.Draft202012Validator.check_schema(schema)
+    for name, scene in SCENES.items():
+        props = schema["$defs"][name]["properties"]
+        assert set(props) == set(COMMON) | set(scene.params)
+        for key, p in {**COMMON, **scene.params}.items():
+            assert props[key]["default"] == p.default
+    assert main(["schema"]) == 0
+    assert json.loads(capsys.readouterr().out) == json.loads(json.dumps(schema))
+    assert main(["schema", "--campaign"]) == 0
+    assert json.loads(capsys.readouterr().out)["title"] == "isfaa campaign"
+
+
+@pytest.mark.parametrize("values", [{"nx": 24}, {"nx": "abc"}, {"nx": 2}, {"dim": 4}, {"theta": 1.5},
+                                    {"integrator": "warp"}, {"bogus": 1}, {"t_end": -1.0}, {"balsara": True}])
+def test_schema_agrees_with_cli_validation(values):
+    """The JSON schema and isfaa run's own checks accept and reject the same values."""
+    try:
+        resolve(SCENES["sedov"].params, [values])
+        cli_ok = True
+    except ParameterError:
+        cli_ok = False
+    schema_ok = jsonschema.Draft202012Validator(parameter_schema()["$defs"]["sedov"]).is_valid(values)
+    assert schema_ok == cli_ok
+
+
+def _variant(**kw):
+    data = json.loads(json.dumps(GOOD))
+    group = data["groups"][0]
+    for path, value in kw.items():
+        *parents, last = path.split("__")
+        node = data if parents and parents[0] == "top" else group
+        for p in parents[1:] if parents and parents[0] == "top" else parents:
+            node = node[int(p)] if p.isdigit() else node.setdefault(p, {})
+        node[last] = value
+    return data
+
+
+@pytest.mark.parametrize("data, words", [
+    (_variant(top__colour="red"), ["(top level)", "'colour'"]),
+    (_variant(top__threads="2"), ["threads", "integer"]),
+    (_variant(scene="nosuch"), ["groups[0].scene", "'nosuch'"]),
+    (_variant(fixed__nx="abc"), ["groups[0].fixed.nx", "integer"]),
+    (_variant(fixed__bogus=1), ["groups[0].fixed", "'bogus'"]),
+    (_variant(sweep__nx=[]), ["groups[0].sweep.nx", "non-empty"]),
+    (_variant(sweep__gama=[1.4]), ["groups[0].sweep", "'gama'"]),
+    (_variant(integrators__1__sweep__theta=[0.2]), ["groups[0].integrators[1].sweep.theta[0]", "0.5"]),
+    (_variant(integrators__1__integrator="rk4"), ["groups[0].integrators[1].integrator", "'rk4'"]),
+    (_variant(resources__mem="1G"), ["groups[0].resources", "'mem'"]),
+    (_variant(integrators=[]), ["groups[0].integrators", "non-empty"]),
+])
+def test_bad_campaign_rejected_naming_the_key(data, words):
+    with pytest.raises(CampaignError) as err:
+        check(data, campaign_schema())
+    for w in words:
+        assert w in str(err.value)
+
+
+def test_plan_runs_paths_and_resources():
+    runs = plan_campaign(GOOD)
+    assert list(runs) == ["scene~sedov/integrator~explicit",
+                          "scene~sedov/integrator~implicit/courant_multiple~1",
+                          "scene~sedov/integrator~implicit/courant_multiple~5"]
+    run = runs["scene~sedov/integrator~implicit/courant_multiple~5"]
+    assert run.particles == 64 and run.mem_mb > 0 and run.runtime > 0 and run.threads == 1
+    assert run.set_args() == "--set nx=8 --set integrator=implicit --set courant_multiple=5"
+
+
+def test_shipped_campaigns_validate():
+    smoke = plan_campaign(load_campaign(ROOT / "campaigns/smoke.yaml"))
+    assert len(smoke) >= 6 and {r.swept["integrator"] for r in smoke.values()} == {"explicit", "implicit"}
+    default = plan_campaign(load_campaign(ROOT / "campaigns/default.yaml"))
+    assert {r.scene for r in default.values()} == {"sedov", "freefall"}
+    assert len(default) == 2 * (1 + 5 * 2)
+
+
+@pytest.mark.parametrize("name, scenes", [("speed_accuracy", {"white_dwarf"}), ("wd_accretion", {"wd_accretion"})])
+def test_white_dwarf_campaigns_validate(name, scenes):
+    missing = scenes - set(SCENES)
+    if missing:
+        pytest.skip(f"scene(s) {', '.join(sorted(missing))} not registered in this tree")
+    runs = plan_campaign(load_campaign(ROOT / f"campaigns/{name}.yaml"))
+    assert runs
+
+
+# -- the workflow -------------------------------------------------------------------
+def test_lint_clean_and_dry_run_lists_jobs(tmp_path):
+    lint = snakemake("--lint", "--config", "campaign=smoke", cwd=ROOT)
+    assert lint.returncode == 0, lint.stdout + lint.stderr
+    assert "Congratulations" in lint.stdout + lint.stderr
+    dry = snakemake("-n", "--config", "campaign=smoke", "results=" + str(tmp_path / "results"), cwd=ROOT)
+    assert dry.returncode == 0, dry.stderr
+    runs = plan_campaign(load_campaign(ROOT / "campaigns/smoke.yaml"))
+    for path in runs:
+        assert f"{tmp_path}/results/smoke/{path}/run.h5" in dry.stdout
+    assert not (tmp_path / "results").exists()
+
+
+def test_workflow_rejects_bad_campaign_before_any_job(tmp_path):
+    bad = _variant(fixed__nx="abc")
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(bad))
+    res = snakemake("--cores", "1", "--config", f"campaign_file={tmp_path / 'bad.yaml'}", cwd=tmp_path)
+    assert res.returncode != 0
+    assert "groups[0].fixed.nx" in res.stderr + res.stdout
+    assert not (tmp_path / "results").exists()
+
+
+MINI = {"threads": 1, "groups": [{"scene": "sedov", "fixed": {"nx": 12, "t_end": 0.04, "snap_dt": 0.004},
+                                  "integrators": [{"integrator": "explicit", "fixed": {"courant": 0.2}},
+                                                  {"integrator": "implicit",
+                                                   "sweep": {"courant_multiple": [1, 4]}}]}]}
+
+
+def _statuses(results, runs):
+    out = {}
+    for path in runs:
+        f = results / path / "run.h5"
+        try:
+            with h5py.File(f, "r") as h:
+                out[path] = (h.attrs["status"], f.stat().st_mtime_ns)
+        except (OSError, KeyError):
+            pass
+    return out
+
+
+def test_kill_and_resume_mini_campaign(tmp_path):
+    camp = tmp_path / "mini.yaml"
+    camp.write_text(yaml.safe_dump(MINI))
+    runs = plan_campaign(load_campaign(camp))
+    results = tmp_path / "results" / "mini"
+    args = ["--cores", "1", "--config", f"campaign_file={camp}"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(tmp_path), *args]
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    try:
+        deadline = time.monotonic() + 150
+        while time.monotonic() < deadline and proc.poll() is None:
+            seen = _statuses(results, runs)
+            if any(s == "finished" for s, _ in seen.values()) and any(s == "running" for s, _ in seen.values()):
+                break
+            time.sleep(0.2)
+        assert proc.poll() is None, "campaign ended before it could be killed"
+        os.killpg(proc.pid, signal.SIGKILL)  # snakemake and its running job, as a lost node would
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    before = _statuses(results, runs)
+    finished = {p: m for p, (s, m) in before.items() if s == "finished"}
+    interrupted = {p: m for p, (s, m) in before.items() if s == "running"}
+    assert finished and interrupted and len(finished) < len(runs)
+    assert not (results / "summary.csv").exists()
+
+    res = snakemake("--unlock", *args, cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    res = snakemake(*args, "--rerun-incomplete", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr[-3000:]
+    after = _statuses(results, runs)
+    assert all(s == "finished" for s, _ in after.values()) and set(after) == set(runs)
+    for p, m in finished.items():
+        assert after[p][1] == m, f"finished run {p} was redone"
+    for p, m in interrupted.items():
+        assert after[p][1] > m, f"interrupted run {p} was not redone"
+
+    rows = read_csv(results / "summary.csv")
+    assert [r["run"] for r in rows] == list(runs)
+    for row in rows:
+        rec = read_run(results / row["run"])
+        assert row["status"] == rec.meta["status"] and row["status_step"] == rec.meta["status_step"]
+        for key, value in rec.summary.items():
+            assert row[key] == value, key  # bit for bit
+        for key in runs[row["run"]].swept:
+            assert row[key] == rec.parameters[key]
+    for name in ("front", "stability", "energy"):
+        assert (results / "plots" / f"{name}.png").stat().st_size > 1000
+
+    # a campaign run is the single `isfaa run` of the same parameters
+    run = runs["scene~sedov/integrator~explicit"]
+    single = tmp_path / "single"
+    assert main(["run", run.scene, *run.set_args().split(), "--out", str(single), "--quiet"]) == 0
+    one, camp_rec = read_run(single), read_run(results / run.path)
+    assert one.parameters == camp_rec.parameters
+    assert one.summary["steps"] == camp_rec.summary["steps"]
+    assert one.series["t"] == camp_rec.series["t"]
