@@ -14,6 +14,12 @@ include: "workflow/rules/plots.smk"
 report: "workflow/report/workflow.rst"
 
 
+localrules:
+    all,
+    collect,
+    plots,
+
+
 rule all:
     default_target: True
     input:
