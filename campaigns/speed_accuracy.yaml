@@ -19,8 +19,8 @@ groups:
       - integrator: implicit
         sweep: {courant_multiple: [1, 2, 5, 10, 20, 50, 100], theta: [0.5, 0.75, 1.0]}
   - scene: white_dwarf
-    fixed: {mass: 1.0, composition: "C12:0.5,O16:0.5", temperature: 1.0e7, n: 5000,
-            t_end: 10.0, snap_dt: 1.0, gravity: tree, relax: true}
+    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e7, n: 2000,
+            t_end: 15.0, snap_dt: 1.5, relax: true}
     integrators:
       - integrator: explicit
       - integrator: implicit

@@ -42,7 +42,8 @@ def run_row(run: Run, run_dir: Path) -> dict[str, Any]:
         row["energy_drift"] = float((e[-1] - e[0]) / abs(e[0])) if e[0] != 0 else float("nan")
     for key in CENTRAL:
         if key in series and series[key].size:
-            row[f"{key}_initial"], row[f"{key}_final"] = float(series[key][0]), float(series[key][-1])
+            row.setdefault(f"{key}_initial", float(series[key][0]))
+            row.setdefault(f"{key}_final", float(series[key][-1]))
     return row
 
 

@@ -2,7 +2,8 @@
 
 ``front``      wall time against error, one curve per scene and theta (implicit, K along
                the curve), explicit runs as stars
-``stability``  run status over K x theta (Mdot x K when the group sweeps ``mdot``)
+``stability``  run status over K x theta (Mdot x K when the group sweeps ``mdot``), the
+               achieved mean dt/dt_Courant written in each cell
 ``energy``     relative total-energy drift against time, every run of every group
 """
 from __future__ import annotations
@@ -17,7 +18,7 @@ from ..run.runfile import read_run
 
 # error against the analytic/reference solution, first key present per scene
 ERROR_KEYS = ("max_shell_error_at_0.9tc", "max_shell_error_to_0.75tc", "l1_density_error",
-              "shock_radius_rel_error", "reference_error", "energy_rel_error")
+              "shock_radius_rel_error", "rho_c_max_rel_change", "energy_rel_error")
 STATUS_COLOURS = {"finished": "tab:green", "unconverged": "tab:orange", "unstable": "tab:red",
                   "failed": "tab:purple", "running": "tab:gray"}
 
@@ -84,8 +85,10 @@ def plot_stability(rows: list[dict[str, Any]], out: Path) -> None:
         xs = sorted({r.get("courant_multiple") or 1 for r in grows})
         ys = sorted({r[ykey] for r in grows}, key=float)
         for r in grows:
-            ax.scatter(xs.index(r.get("courant_multiple") or 1), ys.index(r[ykey]), s=500, marker="s",
-                       color=STATUS_COLOURS.get(r["status"], "k"))
+            x, y = xs.index(r.get("courant_multiple") or 1), ys.index(r[ykey])
+            ax.scatter(x, y, s=900, marker="s", color=STATUS_COLOURS.get(r["status"], "k"))
+            if r.get("mean_dt_over_dt_courant") is not None:  # achieved K
+                ax.annotate(f"{r['mean_dt_over_dt_courant']:.2g}", (x, y), ha="center", va="center", fontsize=7)
         ax.set_xticks(range(len(xs)), [f"{x:g}" for x in xs])
         ax.set_yticks(range(len(ys)), [f"{y:g}" for y in ys])
         ax.set(xlabel="K = dt / dt_Courant", ylabel="Mdot [Msun/yr]" if ykey == "mdot" else "theta",
