@@ -19,7 +19,7 @@ groups:
       - integrator: implicit
         sweep: {courant_multiple: [1, 2, 5, 10, 20, 50, 100], theta: [0.5, 0.75, 1.0]}
   - scene: white_dwarf
-    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e7, n: 2000,
+    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e+7, n: 2000,
             t_end: 15.0, snap_dt: 1.5, relax: true}
     integrators:
       - integrator: explicit

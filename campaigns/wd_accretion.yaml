@@ -6,8 +6,8 @@ threads: 2
 resources: {mem_mb: 2000, mem_mb_per_particle: 1.0, runtime: 60, runtime_per_particle: 0.1}
 groups:
   - scene: wd_accretion
-    fixed: {composition: "C12:0.5,O16:0.5", temperature: 1.0e7, n: 2000, relax: true,
-            acceleration: 1.0e11, accreted_composition: "He4:1", accreted_temperature: 1.0e7,
+    fixed: {composition: "C12:0.5,O16:0.5", temperature: 1.0e+7, n: 2000, relax: true,
+            acceleration: 1.0e+11, accreted_composition: "He4:1", accreted_temperature: 1.0e+7,
             t_end: 15.0, snap_dt: 1.5}
     sweep:
       mdot: [1.0e-9, 1.0e-8, 1.0e-7, 1.0e-6]

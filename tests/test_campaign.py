@@ -144,7 +144,7 @@ def test_workflow_rejects_bad_campaign_before_any_job(tmp_path):
     assert not (tmp_path / "results").exists()
 
 
-MINI = {"threads": 1, "groups": [{"scene": "sedov", "fixed": {"nx": 12, "t_end": 0.04, "snap_dt": 0.004},
+MINI = {"threads": 1, "groups": [{"scene": "sedov", "fixed": {"nx": 12, "t_end": 0.02, "snap_dt": 0.002},
                                   "integrators": [{"integrator": "explicit", "fixed": {"courant": 0.2}},
                                                   {"integrator": "implicit",
                                                    "sweep": {"courant_multiple": [1, 4]}}]}]}

@@ -87,6 +87,7 @@ def plan_campaign(data: dict[str, Any], scenes=None) -> dict[str, Run]:
 
         scenes = available_scenes()
     runs: dict[str, Run] = {}
+    validated = set()  # scene checks (a white dwarf builds its 1D model) once per scene-parameter set
     for gi, group in enumerate(data["groups"]):
         scene = scenes[group["scene"]]
         threads = group.get("threads", data.get("threads", 1))
@@ -99,6 +100,10 @@ def plan_campaign(data: dict[str, Any], scenes=None) -> dict[str, Run]:
                 where = f"groups[{gi}] ({group['scene']}, {variant['integrator']})"
                 try:
                     values = resolve(scene.params, [overrides])
+                    key = (group["scene"], *(repr(values[k]) for k in scene.params))
+                    if key not in validated:
+                        scene.validate(values)
+                        validated.add(key)
                 except ParameterError as err:
                     raise CampaignError(f"campaign: {where}: {err}") from None
                 path = "/".join(head + [f"{k}~{format_value(v)}" for k, v in swept.items()])
