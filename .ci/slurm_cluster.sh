@@ -72,14 +72,12 @@ start() {
 }
 
 stop() {
-    local pidfile
+    local pidfile pid
     for pidfile in "$STATE/slurmd.pid" "$STATE/slurmctld.pid" "$MUNGE_PID"; do
-        if [ -s "$pidfile" ]; then
-            kill "$(cat "$pidfile")" 2>/dev/null || true
-            timeout -k 2 10 bash -c "while kill -0 $(cat "$pidfile") 2>/dev/null; do sleep 0.2; done" || \
-                kill -9 "$(cat "$pidfile")" 2>/dev/null || true
-            rm -f "$pidfile"
-        fi
+        pid=$(cat "$pidfile" 2>/dev/null) || continue
+        kill "$pid" 2>/dev/null || true
+        timeout -k 2 10 bash -c "while kill -0 $pid 2>/dev/null; do sleep 0.2; done" || kill -9 "$pid" 2>/dev/null || true
+        rm -f "$pidfile"
     done
 }
 
