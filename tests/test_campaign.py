@@ -1,6 +1,7 @@
 """Campaigns: schemas generated from isfaa.params, rejection of bad campaign files before
 any job (message naming the key), the Snakemake workflow (lint, dry run, a mini campaign
 SIGKILLed after its first run and resumed), and summary.csv equal to the runs' run.h5."""
+import copy
 import json
 import os
 import signal
@@ -63,30 +64,29 @@ def test_schema_agrees_with_cli_validation(values):
     assert schema_ok == cli_ok
 
 
-def _variant(**kw):
-    data = json.loads(json.dumps(GOOD))
-    group = data["groups"][0]
-    for path, value in kw.items():
-        *parents, last = path.split("__")
-        node = data if parents and parents[0] == "top" else group
-        for p in parents[1:] if parents and parents[0] == "top" else parents:
-            node = node[int(p)] if p.isdigit() else node.setdefault(p, {})
-        node[last] = value
+def _bad(path, value):
+    """GOOD with ``value`` at ``path`` (keys and list indices into the first group; a
+    leading "top" addresses the file's top level instead)."""
+    data = copy.deepcopy(GOOD)
+    node, keys = (data, path[1:]) if path[0] == "top" else (data["groups"][0], path)
+    for key in keys[:-1]:
+        node = node[key] if isinstance(key, int) else node.setdefault(key, {})
+    node[keys[-1]] = value
     return data
 
 
 @pytest.mark.parametrize("data, words", [
-    (_variant(top__colour="red"), ["(top level)", "'colour'"]),
-    (_variant(top__threads="2"), ["threads", "integer"]),
-    (_variant(scene="nosuch"), ["groups[0].scene", "'nosuch'"]),
-    (_variant(fixed__nx="abc"), ["groups[0].fixed.nx", "integer"]),
-    (_variant(fixed__bogus=1), ["groups[0].fixed", "'bogus'"]),
-    (_variant(sweep__nx=[]), ["groups[0].sweep.nx", "non-empty"]),
-    (_variant(sweep__gama=[1.4]), ["groups[0].sweep", "'gama'"]),
-    (_variant(integrators__1__sweep__theta=[0.2]), ["groups[0].integrators[1].sweep.theta[0]", "0.5"]),
-    (_variant(integrators__1__integrator="rk4"), ["groups[0].integrators[1].integrator", "'rk4'"]),
-    (_variant(resources__mem="1G"), ["groups[0].resources", "'mem'"]),
-    (_variant(integrators=[]), ["groups[0].integrators", "non-empty"]),
+    (_bad(("top", "colour"), "red"), ["(top level)", "'colour'"]),
+    (_bad(("top", "threads"), "2"), ["threads", "integer"]),
+    (_bad(("scene",), "nosuch"), ["groups[0].scene", "'nosuch'"]),
+    (_bad(("fixed", "nx"), "abc"), ["groups[0].fixed.nx", "integer"]),
+    (_bad(("fixed", "bogus"), 1), ["groups[0].fixed", "'bogus'"]),
+    (_bad(("sweep", "nx"), []), ["groups[0].sweep.nx", "non-empty"]),
+    (_bad(("sweep", "gama"), [1.4]), ["groups[0].sweep", "'gama'"]),
+    (_bad(("integrators", 1, "sweep", "theta"), [0.2]), ["groups[0].integrators[1].sweep.theta[0]", "0.5"]),
+    (_bad(("integrators", 1, "integrator"), "rk4"), ["groups[0].integrators[1].integrator", "'rk4'"]),
+    (_bad(("resources", "mem"), "1G"), ["groups[0].resources", "'mem'"]),
+    (_bad(("integrators",), []), ["groups[0].integrators", "non-empty"]),
 ])
 def test_bad_campaign_rejected_naming_the_key(data, words):
     with pytest.raises(CampaignError) as err:
@@ -136,7 +136,7 @@ def test_lint_clean_and_dry_run_lists_jobs(tmp_path):
 
 
 def test_workflow_rejects_bad_campaign_before_any_job(tmp_path):
-    bad = _variant(fixed__nx="abc")
+    bad = _bad(("fixed", "nx"), "abc")
     (tmp_path / "bad.yaml").write_text(yaml.safe_dump(bad))
     res = snakemake("--cores", "1", "--config", f"campaign_file={tmp_path / 'bad.yaml'}", cwd=tmp_path)
     assert res.returncode != 0
