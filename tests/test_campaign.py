@@ -167,7 +167,9 @@ def test_kill_and_resume_mini_campaign(tmp_path):
     camp.write_text(yaml.safe_dump(MINI))
     runs = plan_campaign(load_campaign(camp))
     results = tmp_path / "results" / "mini"
-    args = ["--cores", "1", "--config", f"campaign_file={camp}"]
+    # the profiles' settings: no working-directory lock (a SIGKILLed snakemake leaves a stale
+    # one), rerun incomplete outputs; the rerun is then literally the same command
+    args = ["--cores", "1", "--nolock", "--rerun-incomplete", "--config", f"campaign_file={camp}"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "-d", str(tmp_path), *args]
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
@@ -191,9 +193,7 @@ def test_kill_and_resume_mini_campaign(tmp_path):
     assert finished and interrupted and len(finished) < len(runs)
     assert not (results / "summary.csv").exists()
 
-    res = snakemake("--unlock", *args, cwd=tmp_path)
-    assert res.returncode == 0, res.stderr
-    res = snakemake(*args, "--rerun-incomplete", cwd=tmp_path)
+    res = snakemake(*args, cwd=tmp_path)
     assert res.returncode == 0, res.stderr[-3000:]
     after = _statuses(results, runs)
     assert all(s == "finished" for s, _ in after.values()) and set(after) == set(runs)

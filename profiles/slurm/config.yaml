@@ -8,6 +8,8 @@ slurm-status-command: squeue
 slurm-init-seconds-before-status-checks: 3
 slurm-no-account: true
 rerun-incomplete: true
+# a SIGKILLed snakemake leaves a stale lock; without locking the same command resumes
+nolock: true
 keep-going: true
 printshellcmds: true
 latency-wait: 30
