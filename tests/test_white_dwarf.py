@@ -172,3 +172,24 @@ def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path)
     scene = get_scene("white_dwarf")
     setup = scene.build(resolve(scene.params, [{"n": 5000}]))
     assert setup.data["relax"]["from_cache"] == 1.0
+
+
+def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
+    # 1000 particles, 3 s (~2 t_dyn): the implicit theta = 1/2 Newton-Krylov run at
+    # K = 100 (dt ~ 0.75 s ~ 0.5 t_dyn, steps capped by snap_dt) against the explicit run
+    # from the same relaxed star.  At N = 1000 the star itself oscillates at the ~3 %
+    # level in rho_c (relaxation probe E_kin ~6e-5 |E_grav|), so the implicit run is held
+    # to the explicit one: rho_c within 1 % of it, E_kin and the energy drift within the
+    # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity): rho_c 5.042e7 against
+    # the explicit 5.046e7, 5 steps of which one was cut to K = 50 after Newton stalled
+    # (mean dt/dt_Courant 78), 4-5 Newton and ~40 GMRES iterations per step.
+    common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
+    ref = _run_wd(tmp_path, "explicit", **common).summary
+    rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,
+                  solver="newton-krylov")
+    s, series = rec.summary, rec.arrays()
+    assert s["rejected_steps"] <= 1
+    assert s["mean_dt_over_dt_courant"] > 70
+    assert s["rho_c_final"] == pytest.approx(ref["rho_c_final"], rel=1e-2)
+    assert s["e_kin_max_over_e_grav"] <= 1e-3 and s["energy_drift_over_e_grav"] <= 1e-3
+    assert np.all(series["newton_residual"][1:] < 1e-7)  # every step converged to newton_tol

@@ -8,7 +8,7 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
 ``wd_energies.png`` (energies against time) and ``wd_timestep.png`` (dt / dt_Courant).
 
   isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
-  ISFAA_WD_N=2000 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium
+  ISFAA_WD_N=2000 ISFAA_WD_K=1,10 ISFAA_WD_SOLVER=direct isfaa bench wd_equilibrium
 """
 from __future__ import annotations
 
@@ -33,6 +33,14 @@ def _settings() -> tuple[dict, list[float]]:
     return base, ks
 
 
+def _implicit_settings() -> dict:
+    """Newton-Krylov by default: GMRES sees the full (far-field) gravity, which steps
+    beyond ~50 dt_Courant need (measured: the direct solver's near-field Jacobian cuts
+    K = 1000 to ~50 with ~25 Newton iterations per step at N = 1000)."""
+    return {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
+            "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5"))}
+
+
 def _run(label: str, sets: dict) -> dict:
     from ..run.runner import plan_run, run_simulation
 
@@ -49,7 +57,8 @@ def _run(label: str, sets: dict) -> dict:
 def bench_wd_equilibrium() -> None:
     base, ks = _settings()
     runs = [("explicit", dict(base))]
-    runs += [(f"implicit_K{k:g}", {**base, "integrator": "implicit", "courant_multiple": k}) for k in ks]
+    runs += [(f"implicit_K{k:g}", {**base, "integrator": "implicit", "courant_multiple": k, **_implicit_settings()})
+             for k in ks]
     rows = []
     for label, sets in runs:
         row = _run(label, sets)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
@@ -24,12 +25,13 @@ from ..physics.eos.degenerate import DegenerateIdeal
 from ..physics.gravity import DEFAULT_OPENING_ANGLE
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars import cache
-from ..stars.hydrostatic import StarModel, model_of_mass
+from ..stars.hydrostatic import StarModel, model_of_mass, tabulated_law
 from ..stars.placement import stretched_lattice
 from ..stars.relax import RelaxOptions, relax_star
 from ..units import G_NEWTON, M_SUN
 from .base import Scene, SceneSetup, make_physics
 
+MODEL_DENSITY_RANGE = (1e-5, 1e11)  # g/cc: the 1D models' isotherm is sampled here (surface 1e-10 rho_c)
 CENTRAL_PARTICLES = 16  # rho_c, T_c: means over the particles nearest the centre of mass
 EOS_CHOICES = ("stellar", "degenerate_ideal")
 
@@ -86,12 +88,17 @@ def make_star_eos(name: str, composition: str):
 
 def star_spec(values) -> StarSpec:
     """Solve the isothermal 1D structure; ParameterError if no such star exists."""
-    eos = make_star_eos(values["eos"], values["composition"])
-    temperature = values["temperature"]
+    return _star_spec(values["eos"], values["composition"], values["temperature"], values["mass"])
+
+
+@lru_cache(maxsize=16)  # a pure function of its arguments: validate() and build() share it
+def _star_spec(eos_name: str, composition: str, temperature: float, mass: float) -> StarSpec:
+    eos = make_star_eos(eos_name, composition)
     try:
-        model = model_of_mass(lambda rho: eos.isothermal_pressure(rho, temperature), values["mass"] * M_SUN)
+        law = tabulated_law(lambda rho: eos.isothermal_pressure(rho, temperature), *MODEL_DENSITY_RANGE)
+        model = model_of_mass(law, mass * M_SUN)
     except ValueError as err:
-        raise ParameterError(f"parameter 'mass' = {values['mass']} Msun: {err}") from None
+        raise ParameterError(f"parameter 'mass' = {mass} Msun: {err}") from None
     return StarSpec(eos, temperature, model)
 
 

@@ -20,7 +20,7 @@ import numpy as np
 from ..io.atomic import atomic_path
 from ..particles.particle_set import ParticleSet
 
-MODEL_VERSION = 2
+MODEL_VERSION = 3
 _FIELDS = ("pos", "vel", "mass", "u", "rho", "h", "ids")
 
 
