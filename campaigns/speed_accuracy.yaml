@@ -19,9 +19,12 @@ groups:
       - integrator: implicit
         sweep: {courant_multiple: [1, 2, 5, 10, 20, 50, 100], theta: [0.5, 0.75, 1.0]}
   - scene: white_dwarf
-    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e+7, n: 2000,
-            t_end: 15.0, snap_dt: 1.5, relax: true}
+    # 1000 particles keep the group to ~1 h on 2 cores; implicit K = 1 (about 2000
+    # Newton-Krylov steps) is left out: measured ~100x the explicit cost at N = 1000
+    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e+7, n: 1000,
+            t_end: 15.0, snap_dt: 1.5, relax: true, gravity: tree}
     integrators:
       - integrator: explicit
       - integrator: implicit
-        sweep: {courant_multiple: [1, 10, 100, 1000], theta: [0.5, 1.0]}
+        fixed: {solver: newton-krylov}
+        sweep: {courant_multiple: [10, 100, 1000], theta: [0.5, 1.0]}
