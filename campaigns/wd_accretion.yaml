@@ -1,7 +1,7 @@
 description: >-
   Accreting white dwarfs: accretion rate x initial mass x integrator (explicit reference,
   implicit Newton-Krylov at K = 100 and 1000) with the time-acceleration factor (applied
-  rate = mdot x acceleration = 1e4 .. 1e5 Msun/yr, i.e. 15 s of run = 4750 yr).  Stability
+  rate = mdot x acceleration, up to 1e5 Msun/yr; 15 s of run = 47,500 yr).  Stability
   map Mdot x K, rho_c and T_c response.  About 35 min on 2 cores.
 threads: 2
 resources: {mem_mb: 2000, mem_mb_per_particle: 1.0, runtime: 60, runtime_per_particle: 0.1}
