@@ -114,6 +114,7 @@ class WhiteDwarf(Scene):
     description = "relaxed 3D white dwarf in hydrostatic equilibrium (CGS) vs its 1D model"
     physics_terms = ("continuity", "pressure", "viscosity", "gravity")
     params = WHITE_DWARF_PARAMS
+    name_of_model = "white_dwarf"  # cache entry shared by every scene built on this star
 
     def validate(self, values) -> None:
         star_spec(values)
@@ -146,8 +147,6 @@ class WhiteDwarf(Scene):
                 "relax_e_kin_ratio": res.e_kin_ratio, "relax_probes": float(res.probes)}
         cache.save_model(path, res.particles, key, info)
         return res.particles, {**info, "from_cache": 0.0}
-
-    name_of_model = "white_dwarf"
 
     @staticmethod
     def lattice_star(values, spec: StarSpec, physics, domain) -> ParticleSet:
