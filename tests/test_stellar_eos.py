@@ -84,11 +84,6 @@ def test_bad_inputs_raise(eos):
         eos.state(np.array([1.0]), np.array([np.nan]))
 
 
-def test_coulomb_not_implemented():
-    with pytest.raises(NotImplementedError, match="coulomb"):
-        StellarEOS(composition_from_spec(CO), coulomb=True)
-
-
 # -- accuracy vs pynucastro ------------------------------------------------------------
 REFERENCE = Path(__file__).with_name("data") / "pynucastro_co50.npz"
 

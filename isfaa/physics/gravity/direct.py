@@ -6,6 +6,7 @@ momentum is conserved to round-off.  E_pot = 1/2 sum_i m_i phi_i.
 """
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numba as nb
@@ -136,7 +137,7 @@ def near_field_jacobian(pos, mass, eps, offsets, indices, periods, g_const, forc
 
 
 @dataclass(frozen=True)
-class SoftenedGravity:
+class SoftenedGravity(ABC):
     """What every gravity solver shares: the softening convention, ``add`` and the
     near-field Jacobian.  Subclasses provide ``accelerations(pos, mass, eps, periods)``.
 
@@ -150,8 +151,9 @@ class SoftenedGravity:
     def __post_init__(self) -> None:
         softening_table(self.kernel)  # validates the dimension, builds the table once
 
+    @abstractmethod
     def accelerations(self, pos, mass, eps, periods):
-        raise NotImplementedError
+        """(acc, phi) of every particle for softening lengths ``eps``."""
 
     def softening_lengths(self, p) -> np.ndarray:
         """eps_i per particle: h_i (adaptive) or the fixed length."""

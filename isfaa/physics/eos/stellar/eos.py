@@ -42,7 +42,7 @@ class StellarEOS:
     every derivative is an exact derivative of one interpolant (thermodynamically
     consistent).  Energies exclude the rest mass of the net electrons and count 2 m_e c^2
     per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
-    drops it).  ``coulomb=True`` (plasma corrections) is not implemented.
+    drops it).  No Coulomb (plasma) corrections, as in pynucastro's StellarEOS.
 
     Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Densities
     outside raise ValueError; temperatures outside are extrapolated by the edge cell's
@@ -54,15 +54,11 @@ class StellarEOS:
 
     composition: Composition
     radiation: bool = True
-    coulomb: bool = False
     grid: TableGrid = TableGrid()
     name: str = "stellar"
     _table: HelmTable = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if self.coulomb:
-            raise NotImplementedError("StellarEOS(coulomb=True): Coulomb corrections are not "
-                                      "implemented; use coulomb=False")
         object.__setattr__(self, "_table", load_table(self.grid))
 
     # -- internals ---------------------------------------------------------------------

@@ -36,6 +36,19 @@ _TAIL = 45.0   # integrate to this many kT above it (g < 3e-20)
 _PANEL = 5.0
 
 
+@njit(cache=True, inline="always")
+def _node(m, h, i, eta, tspace):
+    """Gauss-Legendre node i of the panel centred at m, half-width h: (x, t = sqrt(x),
+    weight dx, y = x - eta), with nodes in t (x = t^2) or in y (see ``_panel``)."""
+    if tspace:
+        t = m + h * _GX[i]
+        x = t * t
+        return x, t, 2.0 * t * h * _GW[i], x - eta
+    y = m + h * _GX[i]
+    x = eta + y
+    return x, math.sqrt(x), h * _GW[i], y
+
+
 @njit(cache=True)
 def _panel(ta, tb, eta, beta, out, tspace):
     """Accumulate the six edge integrals on the panel t in [ta, tb] (x = t^2), with
@@ -47,16 +60,7 @@ def _panel(ta, tb, eta, beta, out, tspace):
     h = 0.5 * (tb - ta)
     m = 0.5 * (tb + ta)
     for i in range(16):
-        if tspace:
-            t = m + h * _GX[i]
-            x = t * t
-            w = 2.0 * t * h * _GW[i]
-            y = x - eta
-        else:
-            y = m + h * _GX[i]
-            x = eta + y
-            t = math.sqrt(x)
-            w = h * _GW[i]
+        x, t, w, y = _node(m, h, i, eta, tspace)
         if y > 0.0:
             e = math.exp(-y)
             g = e / (1.0 + e)
@@ -125,16 +129,7 @@ def _net_panel(ta, tb, ea, eb, beta, tspace):
     dl = ea - eb
     acc = 0.0
     for i in range(16):
-        if tspace:
-            t = m + h * _GX[i]
-            x = t * t
-            w = 2.0 * t * h * _GW[i]
-            y = x - ea
-        else:
-            y = m + h * _GX[i]
-            x = ea + y
-            t = math.sqrt(x)
-            w = h * _GW[i]
+        x, t, w, y = _node(m, h, i, ea, tspace)
         if y > 0.0:
             e = math.exp(-y)
             ga = e / (1.0 + e)
