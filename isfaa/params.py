@@ -81,6 +81,10 @@ COMMON = {
                    minimum=0.5, maximum=1.0),
     "solver": Param("direct", str, "", "implicit linear solver: PARDISO Newton or Jacobian-free Newton-Krylov",
                     choices=("direct", "newton-krylov")),
+    "preconditioner": Param("pardiso", str, "", "Newton-Krylov preconditioner: PARDISO factorisation of the "
+                            "sparse Jacobian, or its per-particle diagonal blocks (cheap, for K ~ 10)",
+                            choices=("pardiso", "block-jacobi")),
+    "krylov_maxiter": Param(60, int, "", "Newton-Krylov: GMRES iterations per Newton iteration", minimum=1),
     "jacobian_reuse": Param("iteration", str, "", "refactorise every Newton iteration; or keep the "
                             "factorisation within a step / across steps (modified Newton)",
                             choices=("iteration", "step", "steps")),

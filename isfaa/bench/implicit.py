@@ -143,7 +143,7 @@ def _box(n: int, seed: int = 3):
     return p, dom
 
 
-def _box_integrator(p, dom, k: float, order: str = "morton"):
+def _box_integrator(p, dom, k: float, order: str = "morton", newton=None):
     from ..integrators import SimState, TimestepControl
     from ..integrators.implicit import ImplicitTheta, NewtonOptions
     from ..kernels import get_kernel
@@ -157,7 +157,7 @@ def _box_integrator(p, dom, k: float, order: str = "morton"):
     phys = Physics(kernel, dom.box_lengths(), IdealGas(5 / 3),
                    (Continuity(), PressureForce(), ArtificialViscosity()))
     integ = ImplicitTheta(phys, dom, TimestepControl(), 1.2, k, 0.5,
-                          NewtonOptions(reuse="steps"), sort_every=0 if order == "random" else 20)
+                          newton or NewtonOptions(reuse="steps"), sort_every=0 if order == "random" else 20)
     state = SimState(p)
     integ.start(state)
     if order == "random":
@@ -170,31 +170,81 @@ def _box_integrator(p, dom, k: float, order: str = "morton"):
     return integ, state
 
 
-def bench_implicit_box(sizes=(1000, 3000, 10000), steps: int = 20, k: float = 10.0) -> None:
-    """Time per implicit step of a 3D ideal-gas box against N, and the assembly share."""
-    per_step = []
-    for n in sizes:
-        p, dom = _box(n)
-        integ, state = _box_integrator(p, dom, k)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            integ.step(state, np.inf)
-        wall = (time.perf_counter() - t0) / steps
-        t = integ.timers.seconds
-        assembly = sum(v for key, v in t.items() if key not in ("linear_analysis", "linear_factorize",
-                                                                "linear_solve", "neighbours"))
-        linear = t.get("linear_analysis", 0) + t.get("linear_factorize", 0) + t.get("linear_solve", 0)
-        total = sum(t.values())
-        st = integ.matrix_stats
-        per_step.append(wall)
-        print(f"implicit box 3D N={state.particles.n} K={k:g}: {wall:.2f} s/step over {steps} steps "
-              f"(rows {st['matrix_rows']}, nnz {st['matrix_nnz']}, fill {100 * st['matrix_fill']:.2f} %), "
-              f"assembly+residual {100 * assembly / total:.0f} %, linear {100 * linear / total:.0f} % "
-              f"(analyses {integ.solver.analyses}, factorisations {integ.solver.factorizations}, "
-              f"solves {integ.solver.solves})", flush=True)
-    if len(sizes) > 1:
-        slope = np.polyfit(np.log(sizes), np.log(per_step), 1)[0]
-        print(f"implicit box time per step ~ N^{slope:.2f} over N = {sizes}")
+# linear-solver set-ups of the box benchmark: name -> (Newton options, largest N to run);
+# a fresh PARDISO factorisation costs ~11 s at N = 1e4 and grows ~N^2.4 (110 s per step
+# at 1e4 measured on 2026-12-12), so the direct row stops at 3e3
+BOX_SOLVERS = {
+    "newton-krylov+block-jacobi": (dict(solver="newton-krylov", preconditioner="block-jacobi", reuse="steps"),
+                                   30000),
+    "direct-pardiso": (dict(solver="direct", reuse="steps"), 3000),
+}
+
+
+def _box_sizes() -> tuple[int, ...]:
+    import os
+
+    raw = os.environ.get("ISFAA_BOX_SIZES", "1000,3000,10000,30000")
+    return tuple(int(float(x)) for x in raw.split(","))
+
+
+def bench_implicit_box(sizes=None, steps: int = 20, k: float = 10.0) -> None:
+    """Time per implicit step of a 3D ideal-gas box against N for each linear solver,
+    the share of residual + Jacobian assembly, and the fitted exponent of N.
+    Sizes from ``ISFAA_BOX_SIZES`` (comma-separated), default 1e3, 3e3, 1e4, 3e4."""
+    from ..integrators.implicit import NewtonOptions
+
+    sizes = sizes or _box_sizes()
+    rows = []
+    for label, (opts, n_max) in BOX_SOLVERS.items():
+        _time_box(1000, 2, k, NewtonOptions(**opts))  # compile/load numba outside the timing
+        per_step = []
+        for n in sizes:
+            if n > n_max:
+                continue
+            row = _time_box(n, steps, k, NewtonOptions(**opts))
+            row["solver"] = label
+            rows.append(row)
+            per_step.append((row["n"], row["seconds_per_step"]))
+            print(f"implicit box 3D {label} N={row['n']} K={k:g}: {row['seconds_per_step']:.2f} s/step over "
+                  f"{steps} steps, Newton {row['newton_per_step']:.1f}/step, GMRES {row['gmres_per_step']:.1f}/step "
+                  f"(rows {row['rows']}, nnz {row['nnz']}, fill {100 * row['fill']:.2f} %), "
+                  f"residual+Jacobian assembly {100 * row['assembly_share']:.0f} %, "
+                  f"linear {100 * row['linear_share']:.0f} % (factorisations {row['factorisations']}, "
+                  f"solves {row['solves']})", flush=True)
+        if len(per_step) > 1:
+            ns, ts = zip(*per_step)
+            slope = np.polyfit(np.log(ns), np.log(ts), 1)[0]
+            print(f"implicit box {label}: time per step ~ N^{slope:.2f} over N = {ns}")
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with (RESULTS / "implicit_box.csv").open("w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=["solver", *[c for c in rows[0] if c != "solver"]])
+        writer.writeheader()
+        writer.writerows(rows)
+
+
+def _time_box(n: int, steps: int, k: float, newton) -> dict:
+    p, dom = _box(n)
+    integ, state = _box_integrator(p, dom, k, newton=newton)
+    integ.timers.seconds.clear()
+    newton_its = gmres_its = 0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        rec = integ.step(state, np.inf)
+        newton_its += rec.extra["newton_iterations"]
+        gmres_its += rec.extra["linear_iterations"]
+    wall = (time.perf_counter() - t0) / steps
+    t = integ.timers.seconds
+    linear_keys = ("linear_analysis", "linear_factorize", "linear_solve")
+    linear = sum(t.get(key, 0.0) for key in linear_keys)
+    assembly = sum(v for key, v in t.items() if key not in linear_keys and key != "neighbours")
+    total = sum(t.values())
+    st = integ.matrix_stats
+    return {"n": state.particles.n, "K": k, "steps": steps, "seconds_per_step": wall,
+            "newton_per_step": newton_its / steps, "gmres_per_step": gmres_its / steps,
+            "rows": st["matrix_rows"], "nnz": st["matrix_nnz"], "fill": st["matrix_fill"],
+            "assembly_share": assembly / total, "linear_share": linear / total,
+            "neighbour_share": t.get("neighbours", 0.0) / total,
+            "factorisations": integ.solver.factorizations, "solves": integ.solver.solves}
 
 
 def bench_morton(n: int = 4000, steps: int = 5) -> None:

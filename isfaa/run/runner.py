@@ -16,7 +16,7 @@ from ..integrators.implicit import ImplicitTheta, NewtonOptions
 from ..integrators.state import ConvergenceFailure, NumericalInstability, StepRecord
 from ..io.gadget import read_snapshot, snapshot_name, write_snapshot
 from ..neighbours.manager import NeighbourManager
-from ..params import resolve
+from ..params import ParameterError, resolve
 from ..scenes import get_scene
 from ..scenes.base import Scene, SceneSetup
 from .progress import Progress
@@ -40,6 +40,7 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     """Validate everything before anything is written."""
     scene = get_scene(scene_name)
     values = resolve(scene.params, layers)
+    _newton_options(values)  # rejects solver/preconditioner combinations
     scene.validate(values)
     out = Path(out)
     if (out / RUN_FILE).exists() and not force:
@@ -51,11 +52,19 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     return Job(scene, values, out)
 
 
+def _newton_options(values: dict) -> NewtonOptions:
+    try:
+        return NewtonOptions(values["newton_tol"], values["newton_max_iter"], values["solver"],
+                             values["jacobian_reuse"], krylov_maxiter=values["krylov_maxiter"],
+                             preconditioner=values["preconditioner"])
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
+
+
 def make_integrator(setup: SceneSetup, values: dict):
     control = TimestepControl(values["courant"], values["force_factor"], values["alpha"], values["beta"])
     if values["integrator"] == "implicit":
-        newton = NewtonOptions(values["newton_tol"], values["newton_max_iter"], values["solver"],
-                               values["jacobian_reuse"])
+        newton = _newton_options(values)
         return ImplicitTheta(setup.physics, setup.domain, control, values["eta"], values["courant_multiple"],
                              values["theta"], newton, values["skin"], values["sort_every"], values["dt_growth"])
     manager = NeighbourManager(setup.domain, values["skin"], values["sort_every"])

@@ -1,5 +1,6 @@
-"""Sparse direct solvers behind one small interface: ``analyse`` (once per sparsity
-pattern), ``factorize`` (when values change), ``solve`` (reusing the factors).
+"""Sparse direct solvers and preconditioners behind one small interface: ``analyse``
+(once per sparsity pattern), ``factorize`` (when values change), ``solve`` (reusing the
+factors).
 
 PARDISO (MKL, via pypardiso; real nonsymmetric, mtype 11) is the solver; SciPy's SuperLU
 is the fallback where MKL cannot load (not x86_64), with a warning.  pypardiso's own
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 import warnings
 
+import numba as nb
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
@@ -83,6 +85,77 @@ class SuperLUSolver(DirectSolver):
 
     def _solve(self, b):
         return self._lu.solve(b)
+
+
+@nb.njit(cache=True, parallel=True)
+def _invert_diagonal_blocks(indptr, cols, data, nvar, out):
+    """out[i] = inverse of the nvar x nvar diagonal block of particle i of the CSR matrix
+    (block-row layout of :class:`BlockJacobian`: columns sorted, blocks contiguous)."""
+    n = (indptr.size - 1) // nvar
+    for i in nb.prange(n):
+        blk = np.empty((nvar, nvar))
+        for a in range(nvar):
+            row = i * nvar + a
+            lo, hi = indptr[row], indptr[row + 1]
+            k = lo
+            while k < hi - 1 and cols[k] != i * nvar:  # the pattern always holds the diagonal
+                k += 1
+            for b in range(nvar):
+                blk[a, b] = data[k + b]
+        out[i] = np.linalg.inv(blk)
+
+
+@nb.njit(cache=True, parallel=True)
+def _apply_blocks(inv, b, nvar, x):
+    n = inv.shape[0]
+    for i in nb.prange(n):
+        for a in range(nvar):
+            acc = 0.0
+            for c in range(nvar):
+                acc += inv[i, a, c] * b[i * nvar + c]
+            x[i * nvar + a] = acc
+
+
+class BlockJacobiPreconditioner(DirectSolver):
+    """Approximate inverse from the per-particle diagonal blocks of the Newton matrix,
+    M^-1 = blockdiag(A_ii)^-1 (nvar x nvar each): O(N) to build and apply, no fill.
+    Only a preconditioner, for GMRES (``solver="newton-krylov"``): it carries no coupling
+    between particles, so it suits steps over which a signal crosses a few kernel radii
+    (K ~ 10); at larger K GMRES needs many more iterations than with PARDISO."""
+
+    name = "block-jacobi"
+
+    def __init__(self, timers: Timers, nvar: int) -> None:
+        super().__init__(timers)
+        self.nvar = nvar
+        self._inv = None
+
+    def _analyse(self, a) -> None:
+        pass
+
+    def _factorize(self, a) -> None:
+        n = a.shape[0] // self.nvar
+        if self._inv is None or self._inv.shape[0] != n:
+            self._inv = np.empty((n, self.nvar, self.nvar))
+        _invert_diagonal_blocks(a.indptr, a.indices, a.data, self.nvar, self._inv)
+
+    def _solve(self, b):
+        x = np.empty(b.size)
+        _apply_blocks(self._inv, np.ascontiguousarray(b, dtype=float), self.nvar, x)
+        return x
+
+
+PRECONDITIONERS = ("pardiso", "block-jacobi")
+
+
+def make_linear_solver(timers: Timers, kind: str, nvar: int) -> DirectSolver:
+    """The Newton linear solver (``"pardiso"``: PARDISO, SuperLU fallback) or the
+    block-Jacobi preconditioner for Newton-Krylov."""
+    if kind == "pardiso":
+        return make_direct_solver(timers)
+    if kind == "block-jacobi":
+        return BlockJacobiPreconditioner(timers, nvar)
+    raise ValueError(f"unknown linear solver '{kind}'; allowed: {', '.join(PRECONDITIONERS)}")
 
 
 def make_direct_solver(timers: Timers) -> DirectSolver:

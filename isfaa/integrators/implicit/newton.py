@@ -6,7 +6,10 @@ across steps (``"steps"``) as modified Newton, refreshed when the residual ratio
 ``reuse_ratio`` or a stale factorisation gives no descent, or as the preconditioner
 of GMRES on the exact Jacobian-vector product
     J v ~ [F(y + eps v) - F(y)] / eps                   (Knoll & Keyes 2004, JCP 193, 357)
-(Jacobian-free Newton-Krylov).  All norms are of the scaled residual F / scale.
+(Jacobian-free Newton-Krylov), preconditioned either by that factorisation or, far
+cheaper at large N, by the inverses of the per-particle diagonal blocks (block Jacobi:
+no fill, O(N); enough while a step spans a few kernel radii of signal travel, K ~ 10).
+All norms are of the scaled residual F / scale.
 """
 from __future__ import annotations
 
@@ -29,6 +32,14 @@ class NewtonOptions:
     line_search: bool = True
     krylov_tol: float = 1e-3   # GMRES relative tolerance (inexact Newton forcing term)
     krylov_maxiter: int = 60
+    preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" (newton-krylov only)
+
+    def __post_init__(self) -> None:
+        if self.preconditioner not in ("pardiso", "block-jacobi"):
+            raise ValueError(f"parameter 'preconditioner' must be pardiso or block-jacobi, got '{self.preconditioner}'")
+        if self.preconditioner == "block-jacobi" and self.solver != "newton-krylov":
+            raise ValueError("parameter 'preconditioner' = 'block-jacobi' needs 'solver' = 'newton-krylov' "
+                             f"(it is not a linear solver by itself); got solver '{self.solver}'")
 
 
 @dataclass

@@ -26,7 +26,7 @@ from ...physics.jacobian import BlockJacobian
 from ...timing import Timers
 from ..state import ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates
 from ..timestep import TimestepControl, state_courant_dt
-from .linear import make_direct_solver
+from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
@@ -50,7 +50,7 @@ class ImplicitTheta:
     def __post_init__(self) -> None:
         if not 0.5 <= self.theta <= 1.0:
             raise ValueError(f"theta must be in [0.5, 1], got {self.theta}")
-        self.solver = make_direct_solver(self.timers)
+        self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
         self._dt_prev = None
