@@ -97,6 +97,9 @@ COMMON = {
     "beta": Param(2.0, float, "", "artificial viscosity beta (quadratic term)", minimum=0.0),
     "visc_eps": Param(0.01, float, "", "artificial viscosity epsilon (singularity guard)", positive=True),
     "balsara": Param(False, bool, "", "Balsara shear switch on the viscosity"),
+    "alpha_switch": Param("none", str, "", "per-particle viscosity alpha: constant (none) or the Cullen & "
+                          "Dehnen (2010) shock switch, alpha in [alpha_min, alpha]", choices=("none", "cullen-dehnen")),
+    "alpha_min": Param(0.0, float, "", "smallest alpha under the alpha switch", minimum=0.0),
     "grad_h": Param(True, bool, "", "grad-h (Omega) correction terms (Springel & Hernquist 2002)"),
     "skin": Param(0.1, float, "", "neighbour-list skin as a fraction of the search radius", minimum=0.0),
     "sort_every": Param(20, int, "steps", "Morton re-sort interval (0 = only at start)", minimum=0),

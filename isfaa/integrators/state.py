@@ -51,7 +51,8 @@ class StepRecord:
 def permute_rates(state: SimState, order: np.ndarray) -> None:
     """Reorder the stored rates and EOS state after the particles were permuted by ``order``."""
     r = state.rates
-    state.rates = Rates(r.drho[order], r.acc[order], r.du[order], r.max_mu[order], r.potential[order])
+    state.rates = Rates(r.drho[order], r.acc[order], r.du[order], r.max_mu[order], r.potential[order],
+                        None if r.div_v is None else r.div_v[order], None if r.curl_v is None else r.curl_v[order])
     if state.eos_state is not None:
         state.eos_state = state.eos_state.permuted(order)
 

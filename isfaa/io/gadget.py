@@ -31,9 +31,10 @@ _EXTRA_UNITS = MappingProxyType({
     "Pressure": ((1, -1, -2), "dyn/cm^2"),
     "SoundSpeed": ((0, 1, -1), "cm/s"),
     "Acceleration": ((0, 1, -2), "cm/s^2"),
+    "VelocityDivergence": ((0, 0, -1), "1/s"),
 })
 _FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K",
-                                 "AccretedMassFraction": "dimensionless"})
+                                 "AccretedMassFraction": "dimensionless", "ViscosityAlpha": "dimensionless"})
 # ParticleSet attribute -> dataset name (ids handled separately)
 _FIELD_DATASETS = (("pos", "Coordinates"), ("vel", "Velocities"), ("mass", "Masses"),
                    ("rho", "Density"), ("u", "InternalEnergy"), ("h", "SmoothingLength"))

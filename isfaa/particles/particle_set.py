@@ -49,6 +49,8 @@ class ParticleSet:
     """SPH particles as parallel arrays; row k of every array is one particle.
 
     ``ids`` are stable labels: reordering (Morton sort) permutes rows, never ids.
+    ``alpha`` and ``div_v`` exist only under a viscosity switch (isfaa.physics.terms.
+    viscosity_switch): the particle's viscosity coefficient and its last velocity divergence.
     """
 
     pos: np.ndarray   # (N, d) position
@@ -58,6 +60,8 @@ class ParticleSet:
     rho: np.ndarray   # (N,) density
     h: np.ndarray     # (N,) smoothing length (kernel support is 2 h)
     ids: np.ndarray = field(default=None)  # (N,) int64 stable particle id
+    alpha: np.ndarray | None = None        # (N,) artificial-viscosity alpha (switch only)
+    div_v: np.ndarray | None = None        # (N,) velocity divergence at the last step (switch only)
 
     def __post_init__(self) -> None:
         n = len(self.mass)
@@ -68,13 +72,21 @@ class ParticleSet:
         for name in ("mass", "u", "rho", "h"):
             setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.float64))
         self.ids = np.ascontiguousarray(self.ids, dtype=np.int64)
-        for name in ("vel", "mass", "u", "rho", "h", "ids"):
+        for name in self.OPTIONAL:
+            if getattr(self, name) is not None:
+                setattr(self, name, np.ascontiguousarray(getattr(self, name), dtype=np.float64))
+        for name in self.fields():
             if len(getattr(self, name)) != n:
                 raise ValueError(f"particle array '{name}' has length {len(getattr(self, name))}, expected {n}")
         if self.vel.shape != self.pos.shape:
             raise ValueError(f"velocity shape {self.vel.shape} differs from position shape {self.pos.shape}")
 
     FIELDS = ("pos", "vel", "mass", "u", "rho", "h", "ids")
+    OPTIONAL = ("alpha", "div_v")
+
+    def fields(self) -> tuple[str, ...]:
+        """Names of the per-particle arrays this set holds (the optional ones if present)."""
+        return self.FIELDS + tuple(name for name in self.OPTIONAL if getattr(self, name) is not None)
 
     @property
     def n(self) -> int:
@@ -86,11 +98,11 @@ class ParticleSet:
 
     def permute(self, order: np.ndarray) -> None:
         """Reorder all particle rows in place by the index array ``order``."""
-        for name in self.FIELDS:
+        for name in self.fields():
             setattr(self, name, np.ascontiguousarray(getattr(self, name)[order]))
 
     def copy(self) -> "ParticleSet":
-        return ParticleSet(**{name: getattr(self, name).copy() for name in self.FIELDS})
+        return ParticleSet(**{name: getattr(self, name).copy() for name in self.fields()})
 
     def kinetic_energy(self) -> float:
         return 0.5 * float(np.sum(self.mass * np.sum(self.vel**2, axis=1)))

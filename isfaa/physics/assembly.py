@@ -26,6 +26,8 @@ class Rates:
     du: np.ndarray
     max_mu: np.ndarray     # max viscous |mu_ij| per particle (Monaghan time-step term)
     potential: np.ndarray  # gravitational potential per unit mass (0 without gravity)
+    div_v: np.ndarray | None = None   # SPH velocity divergence and |curl|, when a viscosity
+    curl_v: np.ndarray | None = None  # switch needs them (isfaa.physics.terms.viscosity_switch)
 
     @classmethod
     def zeros(cls, n: int, dim: int) -> "Rates":
@@ -72,6 +74,14 @@ class Physics:
     @property
     def needs_pairs(self) -> bool:
         return bool(self.pair_terms)
+
+    @property
+    def viscosity_switch(self):
+        """The per-particle alpha switch of the viscosity term, or None."""
+        for term in self.pair_terms:
+            if getattr(term, "alpha_switch", None) is not None:
+                return term.alpha_switch
+        return None
 
     @property
     def evolves_density(self) -> bool:

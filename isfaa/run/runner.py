@@ -17,6 +17,7 @@ from ..integrators.state import ConvergenceFailure, NumericalInstability, StepRe
 from ..io.gadget import read_snapshot, snapshot_name, write_snapshot
 from ..neighbours.manager import NeighbourManager
 from ..params import ParameterError, resolve
+from ..physics.terms.viscosity_switch import make_alpha_switch
 from ..scenes import get_scene
 from ..scenes.base import Scene, SceneSetup
 from .progress import Progress
@@ -41,6 +42,10 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     scene = get_scene(scene_name)
     values = resolve(scene.params, layers)
     _newton_options(values)  # rejects solver/preconditioner combinations
+    try:
+        make_alpha_switch(values["alpha_switch"], values["alpha"], values["alpha_min"])
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
     scene.validate(values)
     out = Path(out)
     if (out / RUN_FILE).exists() and not force:
@@ -82,6 +87,9 @@ def run_simulation(job: Job, *, force: bool = False, quiet: bool = True, resume:
         rec = _new_record(job, setup)
         state = SimState(setup.particles)
     integ.start(state)
+    switch = setup.physics.viscosity_switch
+    if switch is not None and state.particles.alpha is None:
+        switch.initialise(state.particles, state.rates)
     if not resume:
         rec.append(_row(job, setup, state, _initial_record(state)))
         _snapshot(job, setup, state, rec, 0)
@@ -90,6 +98,7 @@ def run_simulation(job: Job, *, force: bool = False, quiet: bool = True, resume:
 
 def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
     v = job.values
+    switch = setup.physics.viscosity_switch
     t_end, snap_dt = v["t_end"], v["snap_dt"]
     wall0 = time.perf_counter() - float(rec.summary.get("wall_time", 0.0))
     next_index = len(rec.snapshots)
@@ -102,6 +111,8 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
             step = integ.step(state, t_snap - state.time)
             if job.scene.apply_sources(setup, state, step.dt, v):
                 integ.refresh(state)
+            if switch is not None:  # operator-split alpha update (isfaa.physics.terms.viscosity_switch)
+                switch.advance(state.particles, state.rates, state.eos_state, step.dt)
             rec.append(_row(job, setup, state, step, time.perf_counter() - wall0))
             progress.update(state.time, state.step)
             if state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
@@ -190,6 +201,9 @@ def _snapshot(job, setup, state, rec: RunRecord, index: int) -> None:
         extra["Pressure"] = state.eos_state.pressure
         if state.eos_state.temperature is not None:
             extra["Temperature"] = state.eos_state.temperature
+    if state.particles.alpha is not None:
+        extra["ViscosityAlpha"] = state.particles.alpha
+        extra["VelocityDivergence"] = state.particles.div_v
     extra.update(job.scene.snapshot_fields(setup, state.particles))
     write_snapshot(job.out / SNAP_DIR / name, state.particles, setup.domain, state.time,
                    units=setup.units, extra=extra)
@@ -208,6 +222,9 @@ def _resume_state(job: Job, setup: SceneSetup) -> tuple[RunRecord, SimState]:
     for stale in list(job.out.glob(".*.tmp-*")) + list((job.out / SNAP_DIR).glob(".*.tmp-*")):
         stale.unlink()  # temporary files of writes the kill interrupted
     snap = read_snapshot(job.out / fname)
+    if "ViscosityAlpha" in snap.extra:  # switch state: resume exactly where the snapshot left it
+        snap.particles.alpha = np.array(snap.extra["ViscosityAlpha"], dtype=float)
+        snap.particles.div_v = np.array(snap.extra["VelocityDivergence"], dtype=float)
     rec.truncate(t_snap)
     steps = len(rec.series["t"]) - 1
     return rec, SimState(snap.particles, time=snap.time, step=steps)

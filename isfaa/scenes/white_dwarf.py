@@ -52,6 +52,11 @@ WHITE_DWARF_PARAMS = {
     "relax_tol": Param(1e-4, float, "", "relaxed when E_kin < relax_tol |E_grav|", positive=True),
     "t_end": Param(15.0, float, "s", "end time (~10 dynamical times at 1.2 Msun)", positive=True),
     "snap_dt": Param(1.5, float, "s", "simulated time between snapshots", positive=True),
+    # a star in equilibrium: alpha = 1 on particle noise doubles T_c in ~10 t_dyn (the thermal
+    # energy is ~1e-4 of u in the degenerate core), so alpha follows the shock switch here
+    "alpha_switch": Param("cullen-dehnen", str, "", "per-particle viscosity alpha: constant (none) or the "
+                          "Cullen & Dehnen (2010) shock switch, alpha in [alpha_min, alpha]",
+                          choices=("none", "cullen-dehnen")),
 }
 
 # everything that changes the relaxed particle model (the cache key)

@@ -218,7 +218,7 @@ class ImplicitTheta:
         if not np.all(rho > 0):
             raise NumericalInstability("trial state with non-positive density")
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
-        return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids)
+        return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v)
 
 
 def _pack(p: ParticleSet) -> np.ndarray:

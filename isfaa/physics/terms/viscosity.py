@@ -7,6 +7,11 @@ with the pair-averaged kernel gradient grad W~ = (grad W(h_i) + grad W(h_j))/2.
 
 Optional Balsara (1995, J. Comput. Phys. 121, 357) switch multiplies Pi_ij by
 (f_i + f_j)/2, f = |div v| / (|div v| + |curl v| + 1e-4 c/h), suppressing shear viscosity.
+
+Optional per-particle alpha_i (``alpha_switch``, e.g. Cullen & Dehnen 2010): Pi_ij is
+multiplied by (alpha_i + alpha_j)/(2 alpha), i.e. alpha_ij = (alpha_i + alpha_j)/2 and
+beta_ij = beta alpha_ij / alpha (beta scales with alpha, as in Morris & Monaghan 1997).
+Both factors are held fixed in the Jacobian.
 """
 from __future__ import annotations
 
@@ -20,10 +25,12 @@ from ..pairs import separation
 
 
 @nb.njit(cache=True, parallel=True)
-def balsara_factors(pos, vel, mass, rho, cs, h, grad_own, offsets, indices, periods):
-    """f_i from SPH estimates div v = -1/rho sum m_j v_ij.gradW, curl v = -1/rho sum m_j v_ij x gradW."""
+def velocity_div_curl(pos, vel, mass, rho, grad_own, offsets, indices, periods):
+    """SPH estimates div v_i = -1/rho_i sum_j m_j v_ij.grad_i W and |curl v_i| with
+    curl v_i = -1/rho_i sum_j m_j v_ij x grad_i W (Monaghan 1992, ARA&A 30, 543)."""
     n, dim = pos.shape
-    out = np.ones(n)
+    div_v = np.empty(n)
+    curl_v = np.empty(n)
     for i in nb.prange(n):
         dx = np.zeros(3)
         div = 0.0
@@ -39,11 +46,15 @@ def balsara_factors(pos, vel, mass, rho, cs, h, grad_own, offsets, indices, peri
             c0 -= w * (v1 * dx[2] - v2 * dx[1])
             c1 -= w * (v2 * dx[0] - v0 * dx[2])
             c2 -= w * (v0 * dx[1] - v1 * dx[0])
-        curl = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2)
-        adiv = abs(div) / rho[i]
-        acurl = curl / rho[i]
-        out[i] = adiv / (adiv + acurl + 1e-4 * cs[i] / h[i] + 1e-300)
-    return out
+        div_v[i] = div / rho[i]
+        curl_v[i] = np.sqrt(c0 * c0 + c1 * c1 + c2 * c2) / rho[i]
+    return div_v, curl_v
+
+
+def balsara_factors(div_v, curl_v, cs, h):
+    """f_i = |div v| / (|div v| + |curl v| + 1e-4 c/h) (Balsara 1995)."""
+    adiv = np.abs(div_v)
+    return adiv / (adiv + curl_v + 1e-4 * cs / h + 1e-300)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -81,35 +92,46 @@ def viscosity_rates(pos, vel, mass, rho, cs, h, switch, grad_own, grad_nbr, offs
 
 @dataclass(frozen=True)
 class ArtificialViscosity:
-    """Monaghan viscosity with constants alpha, beta, eps and an optional Balsara switch."""
+    """Monaghan viscosity with constants alpha, beta, eps, an optional Balsara switch and
+    an optional per-particle alpha switch (alpha is then its maximum)."""
 
     alpha: float = 1.0
     beta: float = 2.0
     eps: float = 0.01
     balsara: bool = False
+    alpha_switch: object | None = None  # e.g. viscosity_switch.CullenDehnenSwitch
     name: str = "viscosity"
     needs_eos: bool = True
+
+    def _factors(self, ctx, rates=None) -> np.ndarray:
+        """Per-particle multiplier of Pi: Balsara f_i times alpha_i / alpha."""
+        p = ctx.particles
+        factor = np.ones(p.n)
+        if self.balsara or self.alpha_switch is not None:
+            div_v, curl_v = velocity_div_curl(p.pos, p.vel, p.mass, p.rho, ctx.grad_own,
+                                              ctx.offsets, ctx.indices, ctx.periods)
+            if rates is not None and self.alpha_switch is not None:
+                rates.div_v, rates.curl_v = div_v, curl_v
+            if self.balsara:
+                factor = balsara_factors(div_v, curl_v, ctx.eos_state.sound_speed, p.h)
+        if p.alpha is not None:
+            factor = factor * (p.alpha / self.alpha)
+        return factor
 
     def add(self, ctx, rates) -> None:
         p = ctx.particles
         cs = ctx.eos_state.sound_speed
-        common = (ctx.offsets, ctx.indices, ctx.periods)
-        if self.balsara:
-            switch = balsara_factors(p.pos, p.vel, p.mass, p.rho, cs, p.h, ctx.grad_own, *common)
-        else:
-            switch = np.ones(p.n)
-        viscosity_rates(p.pos, p.vel, p.mass, p.rho, cs, p.h, switch, ctx.grad_own, ctx.grad_nbr, *common,
+        switch = self._factors(ctx, rates)
+        viscosity_rates(p.pos, p.vel, p.mass, p.rho, cs, p.h, switch, ctx.grad_own, ctx.grad_nbr,
+                        ctx.offsets, ctx.indices, ctx.periods,
                         self.alpha, self.beta, self.eps, rates.acc, rates.du, rates.max_mu)
 
     def add_jacobian(self, ctx, jac, dxdv: float) -> None:
-        """Jacobian blocks; the Balsara switch, if on, is held at its current value."""
+        """Jacobian blocks; the switches, if on, are held at their current values."""
         p, k, s = ctx.particles, ctx.kernel, ctx.eos_state
-        common = (ctx.offsets, ctx.indices, ctx.periods)
-        if self.balsara:
-            switch = balsara_factors(p.pos, p.vel, p.mass, p.rho, s.sound_speed, p.h, ctx.grad_own, *common)
-        else:
-            switch = np.ones(p.n)
-        viscosity_jacobian(p.pos, p.vel, p.mass, p.rho, s.sound_speed, s.dc_drho, s.dc_du, p.h, switch, *common,
+        switch = self._factors(ctx)
+        viscosity_jacobian(p.pos, p.vel, p.mass, p.rho, s.sound_speed, s.dc_drho, s.dc_du, p.h, switch,
+                           ctx.offsets, ctx.indices, ctx.periods,
                            k.kind, k.sigma, self.alpha, self.beta, self.eps, dxdv,
                            jac.blocks, jac.diag_slot, jac.pair_slot)
 
