@@ -61,7 +61,7 @@ WHITE_DWARF_PARAMS = {
 
 # everything that changes the relaxed particle model (the cache key)
 MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "kernel", "eta", "alpha", "beta",
-              "visc_eps", "balsara", "grad_h", "softening", "gravity", "opening_angle", "relax_tol", "seed", "courant", "force_factor")
+              "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity", "opening_angle", "relax_tol", "seed", "courant", "force_factor")
 
 
 @dataclass(frozen=True)

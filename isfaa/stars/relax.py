@@ -13,6 +13,11 @@ undamped probe measures what the run will see.  Density is advanced by the conti
 equation, as in the runs, so the relaxed state is an equilibrium of the same equations.
 Near-critical damping of the fundamental mode (period ~3.6 t_dyn at 1.2 Msun) is
 t_damp ~ 0.3 t_dyn.
+
+A viscosity switch of the physics (per-particle alpha) runs here as in the run: with
+alpha = 1 throughout, the artificial viscosity itself holds the star in a slow viscous
+creep, the probes see little kinetic energy, and the released star then pulsates at
+the ~2 % level in rho_c once the switch lowers alpha (measured at N = 2000).
 """
 from __future__ import annotations
 
@@ -60,6 +65,9 @@ def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: fl
     state = SimState(particles)
     state.particles.u = isothermal_energy(state.particles.rho)
     integ.start(state)
+    switch = physics.viscosity_switch
+    if switch is not None:
+        switch.initialise(state.particles, state.rates)
     t_damp = opt.damping * opt.t_dyn
 
     def advance(duration: float, damped: bool, isothermal: bool = False) -> float:
@@ -68,6 +76,8 @@ def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: fl
         while state.time < t_stop:
             rec = integ.step(state, t_stop - state.time)
             worst = max(worst, rec.e_kin / abs(rec.e_pot))
+            if switch is not None:
+                switch.advance(state.particles, state.rates, state.eos_state, rec.dt)
             if damped:
                 state.particles.vel *= np.exp(-rec.dt / t_damp)
             if isothermal:
@@ -86,5 +96,11 @@ def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: fl
         if log is not None:
             log(f"relax: probe {probes} at {start[1] / opt.t_dyn:.1f} t_dyn: max E_kin/|E_grav| = {ratio:.2e}")
         if ratio < opt.tol:
-            return RelaxResult(start[0], state.time, state.step, float(ratio), probes, True)
-    return RelaxResult(state.particles, state.time, state.step, float(ratio), probes, False)
+            return RelaxResult(_without_switch_state(start[0]), state.time, state.step, float(ratio), probes, True)
+    return RelaxResult(_without_switch_state(state.particles), state.time, state.step, float(ratio), probes, False)
+
+
+def _without_switch_state(p: ParticleSet) -> ParticleSet:
+    """The relaxed star as a model: the run starts its own alpha history at alpha_min."""
+    p.alpha = p.div_v = None
+    return p
