@@ -160,6 +160,13 @@ def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path)
     for key, tol in EQUILIBRIUM.items():
         assert s[key] <= tol, (key, s[key])
     assert s["relax_e_kin_ratio"] < 1e-4
+    # no spurious heating: the thermal energy is ~1e-4 of u in the degenerate core, so
+    # alpha = 1 on particle noise doubles T_c over this run (alpha_switch=none: x1.96 at
+    # N = 1e4); under the Cullen-Dehnen switch (default), relaxation and run included,
+    # T_c stays at the model's 1e7 K (measured at N = 2000: 1.004e7 -> 1.004e7).  5 %
+    # allows for the ~1 % compression heating of a star oscillating at the 1 % level.
+    assert s["T_c_initial"] == pytest.approx(1e7, rel=0.05), s["T_c_initial"]
+    assert s["T_c_final"] == pytest.approx(s["T_c_initial"], rel=0.05), (s["T_c_initial"], s["T_c_final"])
     # the particle star against its 1D model (GUIDE: 1.2 Msun -> R = 4165 km): the SPH
     # surface sits inside the model radius by about a smoothing length, and 3 int P/rho dm
     # balances E_grav (virial) to the discretisation error of ~60-neighbour SPH (a few %)
@@ -177,19 +184,21 @@ def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path)
 def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     # 1000 particles, 3 s (~2 t_dyn): the implicit theta = 1/2 Newton-Krylov run at
     # K = 100 (dt ~ 0.75 s ~ 0.5 t_dyn, steps capped by snap_dt) against the explicit run
-    # from the same relaxed star.  At N = 1000 the star itself oscillates at the ~3 %
-    # level in rho_c (relaxation probe E_kin ~6e-5 |E_grav|), so the implicit run is held
+    # from the same relaxed star.  At N = 1000 the star itself oscillates at the ~1 %
+    # level in rho_c (relaxation probe E_kin ~9e-5 |E_grav|), so the implicit run is held
     # to the explicit one: rho_c within 1 % of it, E_kin and the energy drift within the
-    # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity): rho_c 5.042e7 against
-    # the explicit 5.046e7, 5 steps of which one was cut to K = 50 after Newton stalled
-    # (mean dt/dt_Courant 78), 4-5 Newton and ~40 GMRES iterations per step.
+    # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity, Cullen-Dehnen switch):
+    # rho_c 5.309e7 against the explicit 5.313e7; 7 steps at dt/dt_Courant 50, 50, 100,
+    # 100, 1.4 (capped by a snapshot time), 50, 50, two of them cut from K = 100 after
+    # Newton stalled, 2-15 Newton and up to ~110 GMRES iterations per step.  (With alpha = 1
+    # everywhere, before the switch: one cut, mean dt/dt_Courant 78.)
     common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
     ref = _run_wd(tmp_path, "explicit", **common).summary
     rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,
                   solver="newton-krylov")
     s, series = rec.summary, rec.arrays()
-    assert s["rejected_steps"] <= 1
-    assert s["mean_dt_over_dt_courant"] > 70
+    assert s["rejected_steps"] <= 2
+    assert np.median(series["dt_over_dt_courant"][1:]) >= 49  # most steps hold >= K/2
     assert s["rho_c_final"] == pytest.approx(ref["rho_c_final"], rel=1e-2)
     assert s["e_kin_max_over_e_grav"] <= 1e-3 and s["energy_drift_over_e_grav"] <= 1e-3
     assert np.all(series["newton_residual"][1:] < 1e-7)  # every step converged to newton_tol

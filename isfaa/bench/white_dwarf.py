@@ -9,6 +9,7 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
 
   isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
   ISFAA_WD_N=2000 ISFAA_WD_K=1,10 ISFAA_WD_SOLVER=direct isfaa bench wd_equilibrium
+  ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
 """
 from __future__ import annotations
 
@@ -37,8 +38,13 @@ def _implicit_settings() -> dict:
     """Newton-Krylov by default: GMRES sees the full (far-field) gravity, which steps
     beyond ~50 dt_Courant need (measured: the direct solver's near-field Jacobian cuts
     K = 1000 to ~50 with ~25 Newton iterations per step at N = 1000)."""
-    return {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
-            "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5"))}
+    sets = {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
+            "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5")),
+            "jacobian_reuse": os.environ.get("ISFAA_WD_REUSE", "steps")}
+    if os.environ.get("ISFAA_WD_PRECONDITIONER"):  # pardiso (default) | block-jacobi
+        sets["preconditioner"] = os.environ["ISFAA_WD_PRECONDITIONER"]
+        sets["krylov_maxiter"] = 200
+    return sets
 
 
 def _run(label: str, sets: dict) -> dict:
