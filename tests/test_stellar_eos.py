@@ -10,6 +10,7 @@ import pytest
 
 from isfaa.physics.eos import Composition, EOSState, StellarEOS, composition_from_spec
 from isfaa.physics.eos.stellar.fermi import pair_gas_exact
+from isfaa.physics.eos.base import EOSRangeError
 from isfaa.physics.eos.cold_electrons import ColdElectronGas
 from isfaa.units import A_RADIATION, AMU, K_BOLTZMANN
 
@@ -74,14 +75,42 @@ def test_composition_sum_tolerance():
 
 
 def test_bad_inputs_raise(eos):
-    with pytest.raises(ValueError, match="density outside the table"):
+    # EOSRangeError is a ValueError (bad input: exit 2 from the CLI) that the integrators and
+    # the runner catch as an instability when a run's own state leaves the table
+    with pytest.raises(EOSRangeError, match="density outside the table"):
         eos.state(np.array([1e-9, 1.0]), np.array([1e15, 1e15]))  # rho ye = 5e-10 < 1e-6
-    with pytest.raises(ValueError, match="density outside the table"):
+    with pytest.raises(EOSRangeError, match="density outside the table"):
         eos.thermo(np.array([1e14]), np.array([1e7]))  # rho ye = 5e13 > 1e12
-    with pytest.raises(ValueError, match="non-positive density"):
+    with pytest.raises(EOSRangeError, match="non-positive density"):
         eos.state(np.array([0.0]), np.array([1e15]))
-    with pytest.raises(ValueError, match="non-finite second argument"):
+    with pytest.raises(EOSRangeError, match="non-finite second argument"):
         eos.state(np.array([1.0]), np.array([np.nan]))
+    assert issubclass(EOSRangeError, ValueError)
+
+
+def test_a_run_leaving_the_table_ends_unstable_not_as_bad_input(tmp_path, monkeypatch, capsys):
+    # the run's own state leaving the EOS table is an instability of the run (status
+    # 'unstable', exit 0 with a warning, run.h5 and snapshots kept), not bad input (exit 2)
+    from isfaa.cli.main import main
+    from isfaa.integrators.explicit import ExplicitKDK
+    from isfaa.run.runfile import read_run
+
+    step, calls = ExplicitKDK.step, []
+
+    def failing_step(self, state, dt_limit):
+        calls.append(1)
+        if len(calls) == 3:
+            raise EOSRangeError("StellarEOS: density outside the table (test)")
+        return step(self, state, dt_limit)
+
+    monkeypatch.setattr(ExplicitKDK, "step", failing_step)
+    out = tmp_path / "run"
+    code = main(["run", "sedov", "--set", "nx=16", "--set", "t_end=0.01", "--out", str(out), "--quiet"])
+    assert code == 0
+    assert "unstable" in capsys.readouterr().err
+    rec = read_run(out)
+    assert rec.meta["status"] == "unstable" and "density outside the table" in rec.meta["status_reason"]
+    assert rec.meta["status_step"] == 3
 
 
 # -- accuracy vs pynucastro ------------------------------------------------------------

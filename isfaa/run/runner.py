@@ -17,6 +17,7 @@ from ..integrators.state import ConvergenceFailure, NumericalInstability, StepRe
 from ..io.gadget import read_snapshot, snapshot_name, write_snapshot
 from ..neighbours.manager import NeighbourManager
 from ..params import ParameterError, resolve
+from ..physics.eos.base import EOSRangeError
 from ..physics.terms.viscosity_switch import make_alpha_switch
 from ..scenes import get_scene
 from ..scenes.base import Scene, SceneSetup
@@ -121,7 +122,7 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
                 next_index += 1
     except ConvergenceFailure as err:
         return _finish(job, setup, integ, state, rec, wall0, "unconverged", f"step {state.step + 1}: {err}")
-    except NumericalInstability as err:
+    except (NumericalInstability, EOSRangeError) as err:  # an EOS range error here is the run's doing
         return _finish(job, setup, integ, state, rec, wall0, "unstable", f"step {state.step + 1}: {err}")
     finally:
         progress.close()

@@ -19,6 +19,7 @@ from typing import Callable
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from ...physics.eos.base import EOSRangeError
 from ..state import NumericalInstability
 
 
@@ -69,7 +70,7 @@ def _line_search(residual, y, dy, norm0, scale, enabled):
                 last = (trial, f, n)
                 if not enabled or n <= (1.0 - 1e-4 * lam) * norm0:
                     return last
-        except NumericalInstability:
+        except (NumericalInstability, EOSRangeError):  # trial state off the EOS's domain: shorter step
             pass
         lam *= 0.5
     return last  # no decrease: the caller gives up (None) or accepts the best try

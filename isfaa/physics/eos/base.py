@@ -7,6 +7,12 @@ from typing import Protocol
 import numpy as np
 
 
+class EOSRangeError(ValueError):
+    """A state outside the EOS's domain (density off its table, non-finite input).
+    Bad input when it comes from the user; during a run the integrators and the runner
+    treat it as a numerical instability (line-search rejection, run status 'unstable')."""
+
+
 @dataclass
 class EOSState:
     """Thermodynamic state per particle.

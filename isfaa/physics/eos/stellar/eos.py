@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
-from ..base import EOSState
+from ..base import EOSRangeError, EOSState
 from .composition import NUCLIDES, Composition
 from .interp import invert_kernel, state_kernel, thermo_kernel
 from .table import HelmTable, TableGrid, load_table
@@ -88,7 +88,7 @@ class StellarEOS:
             bad = ~np.isfinite(x) | (x <= 0.0) if pos else ~np.isfinite(x)
             if bad.any():
                 what = ("density", "second argument")[min(k, 1)]
-                raise ValueError(f"StellarEOS: {bad.sum()} non-finite{' or non-positive' if pos else ''} "
+                raise EOSRangeError(f"StellarEOS: {bad.sum()} non-finite{' or non-positive' if pos else ''} "
                                  f"{what} value(s), e.g. {x[bad].ravel()[0]!r}")
         return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
 
@@ -98,7 +98,7 @@ class StellarEOS:
         ye = self.composition.ye
         lo, hi = rho.min(initial=np.inf) * ye, rho.max(initial=-np.inf) * ye
         if lo < d_lo * (1.0 - 1e-12) or hi > d_hi * (1.0 + 1e-12):
-            raise ValueError(f"StellarEOS: density outside the table, rho in [{lo / ye:.3g}, "
+            raise EOSRangeError(f"StellarEOS: density outside the table, rho in [{lo / ye:.3g}, "
                              f"{hi / ye:.3g}] g/cm^3 but rho ye must lie in [{d_lo:.3g}, {d_hi:.3g}]; "
                              f"widen it with StellarEOS(..., grid=TableGrid(log_d_min=..., "
                              f"log_d_max=...)) or floor the density")
