@@ -202,3 +202,36 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     assert s["rho_c_final"] == pytest.approx(ref["rho_c_final"], rel=1e-2)
     assert s["e_kin_max_over_e_grav"] <= 1e-3 and s["energy_drift_over_e_grav"] <= 1e-3
     assert np.all(series["newton_residual"][1:] < 1e-7)  # every step converged to newton_tol
+
+
+def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_path):
+    # unrelaxed 500-particle star (bookkeeping only), Mdot_eff = 1e-6 x 1e11 Msun/yr; the
+    # default batch (1e-3 of the layer's mass) loads every few steps.  Budget with the
+    # pending mass counted: round-off at every step; snapshots, taken right after a load,
+    # hold M(0) + Mdot_eff t in their Masses exactly (1e-13 relative: summation order).
+    from isfaa.io.gadget import read_snapshot
+    from isfaa.run.runner import plan_run, run_simulation
+    from isfaa.scenes import get_scene
+    from isfaa.units import M_SUN, YEAR
+
+    sets = {"n": 500, "relax": False, "mdot": 1e-6, "t_end": 0.2, "snap_dt": 0.1}
+    job = plan_run("wd_accretion", [sets], tmp_path / "acc", force=False)
+    rec = run_simulation(job, quiet=True)
+    assert rec.meta["status"] == "finished"
+    series = rec.arrays()
+    assert np.max(np.abs(series["mass_budget_error"])) < 1e-13
+    pending = series["accretion_pending_mass"]
+    loads = int(np.sum(pending[1:] == 0.0))
+    assert 0 < loads < rec.summary["steps"] / 2  # batched, not every step
+    rate = 1e-6 * 1e11 * M_SUN / YEAR
+    snaps = [read_snapshot(tmp_path / "acc" / name) for _, _, name in rec.snapshots]
+    m0 = snaps[0].particles.mass.sum()
+    for snap in snaps[1:]:
+        assert snap.particles.mass.sum() == pytest.approx(m0 + rate * snap.time, rel=1e-13)
+    # resume restores the accreted mass per particle from the snapshot
+    scene = get_scene("wd_accretion")
+    fresh = scene.build(job.values)
+    scene.resume(fresh, snaps[-1])
+    frac = fresh.data["accreted_by_id"][snaps[-1].particles.ids] / snaps[-1].particles.mass
+    np.testing.assert_array_equal(frac, snaps[-1].extra["AccretedMassFraction"])
+    assert frac.sum() > 0

@@ -226,6 +226,7 @@ def _resume_state(job: Job, setup: SceneSetup) -> tuple[RunRecord, SimState]:
     if "ViscosityAlpha" in snap.extra:  # switch state: resume exactly where the snapshot left it
         snap.particles.alpha = np.array(snap.extra["ViscosityAlpha"], dtype=float)
         snap.particles.div_v = np.array(snap.extra["VelocityDivergence"], dtype=float)
+    job.scene.resume(setup, snap)
     rec.truncate(t_snap)
     steps = len(rec.series["t"]) - 1
     return rec, SimState(snap.particles, time=snap.time, step=steps)

@@ -51,6 +51,10 @@ class Scene(ABC):
         changed, so the integrator re-evaluates its rates (default: none)."""
         return False
 
+    def resume(self, setup: SceneSetup, snapshot) -> None:
+        """Restore scene-private state (``setup.data``) from the snapshot a killed run
+        resumes from (default: none)."""
+
     def snapshot_fields(self, setup: SceneSetup, p: ParticleSet) -> dict[str, np.ndarray]:
         """Extra per-particle snapshot datasets, in row order (default: none)."""
         return {}

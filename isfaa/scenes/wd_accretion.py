@@ -4,7 +4,12 @@ The star is the ``white_dwarf`` model of the same parameters (same cache entry),
 sweep over Mdot, K or the acceleration factor never redoes a relaxation.  Real rates
 (1e-8 .. 1e-6 Msun/yr, GUIDE section 4) change the star on ~1e6 yr; the run applies
 Mdot_eff = mdot x acceleration, and every output states the factor.  The mass budget
-M(t) - M(0) - Mdot_eff t is recorded at every step.
+M(t) + M_pending - M(0) - Mdot_eff t is recorded at every step.
+Mass is loaded in batches: the accreted mass accumulates (``accretion_pending_mass``)
+until it reaches ``accretion_batch`` of the layer's mass, or a snapshot is due, and is
+then added in one load (each load changes the particles, so the integrator re-evaluates
+its rates: loading every step doubled the cost of a run).  Snapshots are always taken
+right after a load, so their masses close the budget exactly.
 Limitation: the EOS keeps the star's composition; the accreted composition sets the
 ion content of the accreted energy only through its temperature, and the accreted
 mass per particle is tracked for the composition-aware EOS to come.
@@ -27,7 +32,16 @@ ACCRETION_PARAMS = {
     "accreted_temperature": Param(1e7, float, "K", "temperature of the accreted matter", positive=True),
     "accretion_layer": Param(0.05, float, "", "fraction of particles (outermost) that receive the mass",
                              positive=True, maximum=1.0),
+    "accretion_batch": Param(1e-3, float, "", "load the accreted mass once it reaches this fraction of the "
+                             "layer's mass (and at every snapshot); 0 = every step", minimum=0.0, maximum=0.1),
 }
+
+
+def _at_output_time(t: float, values) -> bool:
+    """True when the step just taken ends at a snapshot time or at t_end (the runner
+    clips steps to land on them)."""
+    snap = values["snap_dt"]
+    return abs(t - round(t / snap) * snap) <= 1e-9 * snap or t >= values["t_end"] * (1 - 1e-12)
 
 
 class WDAccretion(WhiteDwarf):
@@ -52,11 +66,27 @@ class WDAccretion(WhiteDwarf):
                                                    lambda rho: eos.energy(rho, t_acc), values["eta"])
         setup.data["mass0"] = float(np.sum(setup.particles.mass))
         setup.data["accreted_by_id"] = np.zeros(int(setup.particles.ids.max()) + 1)
+        p = setup.particles
+        setup.data["batch_mass"] = values["accretion_batch"] * float(np.sum(p.mass[setup.data["accretion"].layer(p)]))
+        setup.data["pending_time"] = 0.0  # accreted time not yet loaded (mutable scene state)
         return setup
+
+    def resume(self, setup, snapshot) -> None:
+        """Accreted mass per particle from the snapshot (taken right after a load)."""
+        p = snapshot.particles
+        setup.data["accreted_by_id"][p.ids] = snapshot.extra["AccretedMassFraction"] * p.mass
+        setup.data["pending_time"] = 0.0
 
     def apply_sources(self, setup, state, dt, values) -> bool:
         acc: SurfaceAccretion = setup.data["accretion"]
-        return acc.apply(state.particles, setup.physics.kernel, dt, setup.data["accreted_by_id"]) > 0
+        if acc.rate == 0:
+            return False
+        setup.data["pending_time"] += dt
+        if acc.rate * setup.data["pending_time"] < setup.data["batch_mass"] and not _at_output_time(state.time, values):
+            return False
+        added = acc.apply(state.particles, setup.physics.kernel, setup.data["pending_time"], setup.data["accreted_by_id"])
+        setup.data["pending_time"] = 0.0
+        return added > 0
 
     def snapshot_fields(self, setup, p) -> dict[str, np.ndarray]:
         return {"AccretedMassFraction": setup.data["accreted_by_id"][p.ids] / p.mass}
@@ -64,8 +94,10 @@ class WDAccretion(WhiteDwarf):
     def diagnostics(self, setup, p, t, values) -> dict[str, float]:
         out = super().diagnostics(setup, p, t, values)
         m0, rate = setup.data["mass0"], setup.data["accretion"].rate
+        pending = rate * setup.data["pending_time"]
         out["accreted_mass"] = rate * t
-        out["mass_budget_error"] = (float(np.sum(p.mass)) - m0 - rate * t) / m0
+        out["accretion_pending_mass"] = pending
+        out["mass_budget_error"] = (float(np.sum(p.mass)) + pending - m0 - rate * t) / m0
         out["time_acceleration"] = values["acceleration"]
         return out
 
