@@ -42,6 +42,23 @@ def test_no_cold_star_above_chandrasekhar_mass():
         model_of_mass(ColdElectronGas(2.0).pressure, 1.47 * M_SUN)
 
 
+def test_1d_model_is_cached_on_disk_and_read_back_identically(tmp_path, monkeypatch):
+    from isfaa.scenes.white_dwarf import _star_spec
+
+    monkeypatch.setenv("ISFAA_CACHE_DIR", str(tmp_path))
+    _star_spec.cache_clear()
+    solved = _star_spec("degenerate_ideal", "C12:0.5,O16:0.5", 1e7, 1.1).model
+    (entry,) = tmp_path.glob("star1d_*.h5")
+    _star_spec.cache_clear()  # a new process: only the disk cache is left
+    read = _star_spec("degenerate_ideal", "C12:0.5,O16:0.5", 1e7, 1.1).model
+    for name in ("r", "m", "rho", "pressure"):
+        np.testing.assert_array_equal(getattr(read, name), getattr(solved, name))
+    _star_spec.cache_clear()
+    other = _star_spec("degenerate_ideal", "C12:0.5,O16:0.5", 1e7, 1.15).model  # another key
+    assert len(list(tmp_path.glob("star1d_*.h5"))) == 2 and other.mass > read.mass
+    _star_spec.cache_clear()
+
+
 def test_cold_gas_energy_obeys_first_law():
     # at T = 0, du/drho = P / rho^2; central differences with step 1e-4: truncation ~1e-8,
     # round-off of the closed form near the series switch (x ~ 0.1) ~1e-16 / (x^4 d) ~ 1e-8

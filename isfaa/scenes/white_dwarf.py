@@ -98,12 +98,22 @@ def star_spec(values) -> StarSpec:
 
 @lru_cache(maxsize=16)  # a pure function of its arguments: validate() and build() share it
 def _star_spec(eos_name: str, composition: str, temperature: float, mass: float) -> StarSpec:
+    """The EOS and the 1D model; the model is cached on disk (solving it takes ~10 s:
+    a root search in rho_c over adaptive ODE integrations), so every run and every
+    campaign plan after the first reads it back."""
     eos = make_star_eos(eos_name, composition)
+    key = {"kind": "hydrostatic_1d", "eos": eos_name, "composition": composition, "temperature": temperature,
+           "mass": mass, "density_range": MODEL_DENSITY_RANGE}
+    path = cache.model_path("star1d", key)
+    profiles = cache.load_profiles(path, ("r", "m", "rho", "pressure"))
+    if profiles is not None:
+        return StarSpec(eos, temperature, StarModel(**profiles))
     try:
         law = tabulated_law(lambda rho: eos.isothermal_pressure(rho, temperature), *MODEL_DENSITY_RANGE)
         model = model_of_mass(law, mass * M_SUN)
     except ValueError as err:
         raise ParameterError(f"parameter 'mass' = {mass} Msun: {err}") from None
+    cache.save_profiles(path, {"r": model.r, "m": model.m, "rho": model.rho, "pressure": model.pressure}, key)
     return StarSpec(eos, temperature, model)
 
 

@@ -1,4 +1,5 @@
-"""On-disk cache of relaxed stars, keyed by everything that changes the model.
+"""On-disk cache of relaxed stars and of their 1D hydrostatic models, keyed by
+everything that changes the model.
 
 Location: ``$ISFAA_CACHE_DIR`` or ``$XDG_CACHE_HOME/isfaa/models`` (default
 ``~/.cache/isfaa/models``).  The key is the SHA-256 of the canonical JSON of the
@@ -64,3 +65,25 @@ def load_model(path: Path) -> tuple[ParticleSet, dict[str, float]] | None:
     except (OSError, KeyError):
         return None
     return ParticleSet(**arrays), info
+
+
+def save_profiles(path: Path, arrays: dict[str, np.ndarray], params: dict[str, Any]) -> None:
+    """Named 1D arrays (e.g. a hydrostatic model's r, m, rho, P), written atomically."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as f:
+            for name, data in arrays.items():
+                f.create_dataset(name, data=data)
+            f.attrs["params"] = json.dumps(params, sort_keys=True, default=str)
+            f.attrs["model_version"] = MODEL_VERSION
+
+
+def load_profiles(path: Path, names: tuple[str, ...]) -> dict[str, np.ndarray] | None:
+    """The arrays ``names`` of a :func:`save_profiles` file, or None if absent or unreadable."""
+    if not path.is_file():
+        return None
+    try:
+        with h5py.File(path, "r") as f:
+            return {name: np.array(f[name]) for name in names}
+    except (OSError, KeyError):
+        return None
