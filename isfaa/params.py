@@ -89,6 +89,8 @@ COMMON = {
                             "factorisation within a step / across steps (modified Newton)",
                             choices=("iteration", "step", "steps")),
     "newton_tol": Param(1e-7, float, "", "Newton tolerance on the scaled residual (max norm)", positive=True),
+    "newton_predictor": Param(True, bool, "", "start Newton from the explicit Euler prediction "
+                              "y0 + dt f(y0) (else from y0)"),
     "newton_max_iter": Param(12, int, "", "Newton iterations before the step is rejected", minimum=1),
     "dt_growth": Param(2.0, float, "", "implicit: max growth of dt per step after a cut", minimum=1.0),
     "kernel": Param("cubic_spline", str, "", "smoothing kernel", choices=("cubic_spline", "wendland_c2")),

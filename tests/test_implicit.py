@@ -91,7 +91,8 @@ def test_newton_converges_quadratically_with_the_exact_jacobian():
     # first residual is large enough to show several iterations before round-off.
     # Round-off floor of the scaled residual: ~eps * |y| / scale * cond ~ 1e-15 (measured 2.5e-15).
     floor = 1e-13
-    integ, state = _wave_integrator(0.5, NewtonOptions(tol=floor, max_iter=12))
+    # Newton starts from y0 (no predictor) so that enough iterations sit above round-off
+    integ, state = _wave_integrator(0.5, NewtonOptions(tol=floor, max_iter=12, predictor=False))
     results = _spy_newton(integ)
     for dt in (0.1, 0.2):
         results.clear()
@@ -114,7 +115,8 @@ def test_modified_newton_is_only_linear_and_reuses_the_factorisation():
     # triggered refresh (reuse_ratio = 1) keeps the first factorisation, so the contraction
     # is linear: r_{k+1}/r_k stays ~6e-3 (measured 1.1e-2, 3.2e-5, 1.9e-7, 1.1e-9, 6.3e-12,
     # 4.8e-14) and r_{k+1}/r_k^2 grows (189 at the second iteration) instead of staying below 1.
-    integ, state = _wave_integrator(0.5, NewtonOptions(tol=1e-13, max_iter=12, reuse="step", reuse_ratio=1.0))
+    integ, state = _wave_integrator(0.5, NewtonOptions(tol=1e-13, max_iter=12, reuse="step", reuse_ratio=1.0,
+                                                      predictor=False))
     results = _spy_newton(integ)
     integ.step(state, 0.2)
     r = np.array(results[-1].norms)

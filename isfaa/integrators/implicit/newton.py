@@ -34,6 +34,7 @@ class NewtonOptions:
     krylov_tol: float = 1e-3   # GMRES relative tolerance (inexact Newton forcing term)
     krylov_maxiter: int = 60
     preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" (newton-krylov only)
+    predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
 
     def __post_init__(self) -> None:
         if self.preconditioner not in ("pardiso", "block-jacobi"):

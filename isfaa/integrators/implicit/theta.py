@@ -181,9 +181,10 @@ class ImplicitTheta:
 
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
+            guess = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
             result = newton_solve(lambda y: residual(y.reshape(y0.shape)),
                                   lambda y: jacobian(y.reshape(y0.shape)),
-                                  y0.ravel(), scale.ravel(), self.solver, self.newton,
+                                  guess.ravel(), scale.ravel(), self.solver, self.newton,
                                   factored=self._reusable_factor(jac, dt))
             if self.solver.factorizations != factorizations:
                 self._factor_key = (self._order_version, dt)
@@ -219,6 +220,15 @@ class ImplicitTheta:
             raise NumericalInstability("trial state with non-positive density")
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
         return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v)
+
+
+def _predictor(y0: np.ndarray, f0: np.ndarray, dt: float, dim: int) -> np.ndarray:
+    """Explicit Euler start for Newton, y0 + dt f(y0), with u and rho kept within a factor
+    2 of their start (an Euler step of a strongly implicit problem can overshoot to <= 0)."""
+    y = y0 + dt * f0
+    for k in (dim, dim + 1):
+        y[:, k] = np.clip(y[:, k], 0.5 * y0[:, k], 2.0 * y0[:, k])
+    return y
 
 
 def _pack(p: ParticleSet) -> np.ndarray:
