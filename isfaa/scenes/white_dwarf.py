@@ -57,6 +57,10 @@ WHITE_DWARF_PARAMS = {
     "alpha_switch": Param("cullen-dehnen", str, "", "per-particle viscosity alpha: constant (none) or the "
                           "Cullen & Dehnen (2010) shock switch, alpha in [alpha_min, alpha]",
                           choices=("none", "cullen-dehnen")),
+    # quasi-static: the state barely changes over a step, so y0 is the better Newton start;
+    # the Euler prediction overshoots at K = 100 (N = 1000, 3 s: 4 step cuts against 2)
+    "newton_predictor": Param(False, bool, "", "start Newton from the explicit Euler prediction "
+                              "y0 + dt f(y0) (else from y0)"),
 }
 
 # everything that changes the relaxed particle model (the cache key)
