@@ -26,6 +26,7 @@ SWEEPS = {
 }
 THETAS = (0.5, 0.6, 1.0)
 KRYLOV_KS = {"freefall": (10, 100, 1000), "sedov": (5, 20)}  # Newton-Krylov rows (theta = 0.5)
+BLOCK_JACOBI_KS = {"freefall": (5, 10, 20), "sedov": (2, 5, 10, 20)}  # NK + block-Jacobi rows
 
 
 def _run(scene: str, sets: dict) -> dict:
@@ -43,11 +44,14 @@ def _sweep_rows(scene: str):
     fixed, errors, ks = SWEEPS[scene]
     base = _run(scene, dict(fixed))
     yield {"scene": scene, "integrator": "explicit", "solver": "", "theta": "", "K": "", **_pick(base, errors)}
-    plan = [(theta, "direct", ks) for theta in THETAS] + [(0.5, "newton-krylov", KRYLOV_KS[scene])]
+    plan = [(theta, "direct", ks) for theta in THETAS] + [(0.5, "newton-krylov", KRYLOV_KS[scene]),
+                                                          (0.5, "newton-krylov+block-jacobi", BLOCK_JACOBI_KS[scene])]
     for theta, solver, k_values in plan:
         for k in k_values:
             sets = {**fixed, "integrator": "implicit", "courant_multiple": k, "theta": theta,
                     "jacobian_reuse": "steps", "solver": solver}
+            if solver.endswith("+block-jacobi"):
+                sets.update(solver="newton-krylov", preconditioner="block-jacobi", krylov_maxiter=200)
             row = _run(scene, sets)
             yield {"scene": scene, "integrator": "implicit", "solver": solver, "theta": theta, "K": k,
                    **_pick(row, errors)}
@@ -74,6 +78,7 @@ def _warm_up() -> None:
         _run(scene, sets)
         for solver in ("direct", "newton-krylov"):
             _run(scene, {**sets, "integrator": "implicit", "solver": solver})
+        _run(scene, {**sets, "integrator": "implicit", "solver": "newton-krylov", "preconditioner": "block-jacobi"})
 
 
 def bench_speed_accuracy() -> None:
@@ -103,13 +108,15 @@ def _plot_front(scene: str, rows: list[dict], error: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
-    for theta in THETAS:
+    series = [(theta, "direct", f"implicit theta={theta}") for theta in THETAS]
+    series += [(0.5, "newton-krylov+block-jacobi", "Newton-Krylov + block Jacobi, theta=0.5")]
+    for theta, solver, label in series:
         pts = [(abs(float(r[error])), r["wall_time"], r["K"]) for r in rows
-               if r["theta"] == theta and r["solver"] == "direct" and r["status"] == "finished"
+               if r["theta"] == theta and r["solver"] == solver and r["status"] == "finished"
                and r[error] != ""]
         if pts:
             e, w, k = zip(*pts)
-            ax.plot(e, w, "o-", label=f"implicit theta={theta}")
+            ax.plot(e, w, "o-", label=label)
             for xi, yi, ki in pts:
                 ax.annotate(f"K={ki}", (xi, yi), fontsize=7)
     ex = [r for r in rows if r["integrator"] == "explicit"]
