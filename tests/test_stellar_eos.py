@@ -344,3 +344,15 @@ def test_table_cache(tmp_path, monkeypatch):
     g = TableGrid()
     assert cache_path(g) == tmp_path / "isfaa" / "eos" / f"helm_{g.key()}.npz"
     assert TableGrid(per_decade_d=20).key() != g.key()
+
+
+def test_per_state_composition_equals_the_eos_of_that_composition(eos):
+    # the electron table depends on rho Ye only and the ions on abar: a C/O EOS given the
+    # (Ye, abar) of pure He4 must reproduce the He4 EOS to round-off (measured: exact)
+    he = StellarEOS(composition_from_spec("He4:1"))
+    rho = np.logspace(0, 9, 10)
+    u = he.energy(rho, np.full(10, 1e7))
+    ref = he.state(rho, u)
+    mixed = eos.state(rho, u, ye=np.full(10, he.composition.ye), abar=np.full(10, he.composition.abar))
+    for name in ("pressure", "temperature", "sound_speed", "dp_drho", "dp_du", "dc_drho", "dc_du"):
+        np.testing.assert_allclose(getattr(mixed, name), getattr(ref, name), rtol=1e-13, err_msg=name)

@@ -245,6 +245,14 @@ def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_p
     m0 = snaps[0].particles.mass.sum()
     for snap in snaps[1:]:
         assert snap.particles.mass.sum() == pytest.approx(m0 + rate * snap.time, rel=1e-13)
+    # composition: Ye stays 0.5 (He, C and O all have Z/A = 1/2); 1/abar mixes by mass,
+    # 1/abar_i = (1 - f_i)/13.714 + f_i/4 with f_i the accreted mass fraction (to round-off)
+    last = snaps[-1].extra
+    f = last["AccretedMassFraction"]
+    abar_co = 1.0 / (0.5 / 12.0 + 0.5 / 16.0)
+    np.testing.assert_allclose(last["ElectronFraction"], 0.5, rtol=1e-14)
+    np.testing.assert_allclose(1.0 / last["MeanMassNumber"], (1 - f) / abar_co + f / 4.0, rtol=1e-12)
+    assert f.max() > 1e-3 and np.sum(f > 0) >= 25  # the outer 5 % of 500 particles took the mass
     # resume restores the accreted mass per particle from the snapshot
     scene = get_scene("wd_accretion")
     fresh = scene.build(job.values)
@@ -252,3 +260,4 @@ def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_p
     frac = fresh.data["accreted_by_id"][snaps[-1].particles.ids] / snaps[-1].particles.mass
     np.testing.assert_array_equal(frac, snaps[-1].extra["AccretedMassFraction"])
     assert frac.sum() > 0
+    np.testing.assert_array_equal(snaps[-1].particles.abar, last["MeanMassNumber"])

@@ -34,7 +34,8 @@ _EXTRA_UNITS = MappingProxyType({
     "VelocityDivergence": ((0, 0, -1), "1/s"),
 })
 _FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K",
-                                 "AccretedMassFraction": "dimensionless", "ViscosityAlpha": "dimensionless"})
+                                 "AccretedMassFraction": "dimensionless", "ViscosityAlpha": "dimensionless",
+                                 "ElectronFraction": "dimensionless", "MeanMassNumber": "dimensionless"})
 # ParticleSet attribute -> dataset name (ids handled separately)
 _FIELD_DATASETS = (("pos", "Coordinates"), ("vel", "Velocities"), ("mass", "Masses"),
                    ("rho", "Density"), ("u", "InternalEnergy"), ("h", "SmoothingLength"))

@@ -51,6 +51,8 @@ class ParticleSet:
     ``ids`` are stable labels: reordering (Morton sort) permutes rows, never ids.
     ``alpha`` and ``div_v`` exist only under a viscosity switch (isfaa.physics.terms.
     viscosity_switch): the particle's viscosity coefficient and its last velocity divergence.
+    ``ye`` and ``abar`` exist only where the composition varies between particles (e.g.
+    accreted matter mixed in); the EOS then reads them instead of its own composition.
     """
 
     pos: np.ndarray   # (N, d) position
@@ -62,6 +64,8 @@ class ParticleSet:
     ids: np.ndarray = field(default=None)  # (N,) int64 stable particle id
     alpha: np.ndarray | None = None        # (N,) artificial-viscosity alpha (switch only)
     div_v: np.ndarray | None = None        # (N,) velocity divergence at the last step (switch only)
+    ye: np.ndarray | None = None           # (N,) electrons per nucleon (per-particle composition only)
+    abar: np.ndarray | None = None         # (N,) mean mass number of the ions (idem)
 
     def __post_init__(self) -> None:
         n = len(self.mass)
@@ -82,7 +86,7 @@ class ParticleSet:
             raise ValueError(f"velocity shape {self.vel.shape} differs from position shape {self.pos.shape}")
 
     FIELDS = ("pos", "vel", "mass", "u", "rho", "h", "ids")
-    OPTIONAL = ("alpha", "div_v")
+    OPTIONAL = ("alpha", "div_v", "ye", "abar")
 
     def fields(self) -> tuple[str, ...]:
         """Names of the per-particle arrays this set holds (the optional ones if present)."""

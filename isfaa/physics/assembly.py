@@ -88,7 +88,11 @@ class Physics:
         return any(t.name == "continuity" for t in self.pair_terms)
 
     def eos_state(self, p: ParticleSet) -> EOSState | None:
-        return None if self.eos is None else self.eos.state(p.rho, p.u)
+        if self.eos is None:
+            return None
+        if p.ye is not None:  # per-particle composition (an EOS that takes it: StellarEOS)
+            return self.eos.state(p.rho, p.u, ye=p.ye, abar=p.abar)
+        return self.eos.state(p.rho, p.u)
 
     def context(self, p: ParticleSet, neighbours, timers: Timers) -> RateContext:
         """EOS state, kernel-gradient factors and pair list at the state ``p``."""

@@ -10,19 +10,20 @@ until it reaches ``accretion_batch`` of the layer's mass, or a snapshot is due, 
 then added in one load (each load changes the particles, so the integrator re-evaluates
 its rates: loading every step doubled the cost of a run).  Snapshots are always taken
 right after a load, so their masses close the budget exactly.
-Limitation: the EOS keeps the star's composition; the accreted composition sets the
-ion content of the accreted energy only through its temperature, and the accreted
-mass per particle is tracked for the composition-aware EOS to come.
+Composition: every particle carries its own Ye and abar (snapshot fields
+``ElectronFraction``, ``MeanMassNumber``), mixed by mass as matter arrives, and the
+stellar EOS reads them; the accreted matter enters with the energy of the accreted
+composition at the accreted temperature.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..params import Param, ParameterError
-from ..physics.eos.stellar import composition_from_spec
+from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars.accretion import SurfaceAccretion
 from ..units import M_SUN, YEAR
-from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf
+from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf, make_star_eos
 
 ACCRETION_PARAMS = {
     "mdot": Param(1e-7, float, "Msun/yr", "physical accretion rate", minimum=0.0),
@@ -60,10 +61,18 @@ class WDAccretion(WhiteDwarf):
 
     def build(self, values):
         setup = super().build(values)
-        eos, t_acc = setup.physics.eos, values["accreted_temperature"]
+        t_acc = values["accreted_temperature"]
+        accreted = make_star_eos(values["eos"], values["accreted_composition"])
         rate = values["mdot"] * values["acceleration"] * M_SUN / YEAR
-        setup.data["accretion"] = SurfaceAccretion(rate, values["accretion_layer"],
-                                                   lambda rho: eos.energy(rho, t_acc), values["eta"])
+        acc_comp = composition_from_spec(values["accreted_composition"])
+        per_particle = isinstance(setup.physics.eos, StellarEOS)  # the EOS that reads (ye, abar)
+        setup.data["accretion"] = SurfaceAccretion(
+            rate, values["accretion_layer"], lambda rho: accreted.energy(rho, t_acc), values["eta"],
+            acc_comp.ye if per_particle else None, acc_comp.abar if per_particle else None)
+        if per_particle:
+            star = setup.physics.eos.composition
+            setup.particles.ye = np.full(setup.particles.n, star.ye)
+            setup.particles.abar = np.full(setup.particles.n, star.abar)
         setup.data["mass0"] = float(np.sum(setup.particles.mass))
         setup.data["accreted_by_id"] = np.zeros(int(setup.particles.ids.max()) + 1)
         p = setup.particles
@@ -75,6 +84,9 @@ class WDAccretion(WhiteDwarf):
         """Accreted mass per particle from the snapshot (taken right after a load)."""
         p = snapshot.particles
         setup.data["accreted_by_id"][p.ids] = snapshot.extra["AccretedMassFraction"] * p.mass
+        if "ElectronFraction" in snapshot.extra:
+            p.ye = np.array(snapshot.extra["ElectronFraction"], dtype=float)
+            p.abar = np.array(snapshot.extra["MeanMassNumber"], dtype=float)
         setup.data["pending_time"] = 0.0
 
     def apply_sources(self, setup, state, dt, values) -> bool:
@@ -89,7 +101,10 @@ class WDAccretion(WhiteDwarf):
         return added > 0
 
     def snapshot_fields(self, setup, p) -> dict[str, np.ndarray]:
-        return {"AccretedMassFraction": setup.data["accreted_by_id"][p.ids] / p.mass}
+        out = {"AccretedMassFraction": setup.data["accreted_by_id"][p.ids] / p.mass}
+        if p.ye is not None:
+            out["ElectronFraction"], out["MeanMassNumber"] = p.ye, p.abar
+        return out
 
     def diagnostics(self, setup, p, t, values) -> dict[str, float]:
         out = super().diagnostics(setup, p, t, values)

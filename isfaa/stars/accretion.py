@@ -7,8 +7,11 @@ arrive: at real rates one particle arrives every ~1000 yr (GUIDE section 4), and
 particles at the surface would need their own h, density and neighbour history.
 Consistency with the continuity density (the SPH summation is linear in the masses):
   rho_i <- rho_i + sum_j dm_j W(r_ij, h_i),   h_i = eta (m_i / rho_i)^(1/3);
-the accreted matter brings its specific energy u_acc(rho_i) (accreted temperature):
-  u_i <- (m_i u_i + dm_i u_acc) / (m_i + dm_i).
+the accreted matter brings its specific energy u_acc(rho_i) (accreted composition and
+temperature) and its composition, mixed by mass (exact for Ye and 1/abar, which are
+mass-weighted sums over the nuclides):
+  u_i <- (m_i u_i + dm_i u_acc) / (m_i + dm_i),
+  Ye_i <- (m_i Ye_i + dm_i Ye_acc) / (m_i + dm_i),  1/abar_i likewise.
 The accreted mass fraction of every particle is tracked.  Mass closes exactly:
 M(t) = M(0) + Mdot_eff t to round-off.
 """
@@ -31,6 +34,8 @@ class SurfaceAccretion:
     layer_fraction: float                           # share of particles (outermost) that grow
     accreted_energy: Callable[[np.ndarray], np.ndarray]  # u_acc(rho) at the accreted temperature
     eta: float
+    accreted_ye: float | None = None    # composition of the accreted matter; None: the
+    accreted_abar: float | None = None  # particles carry no composition of their own
 
     def layer(self, p: ParticleSet) -> np.ndarray:
         """Indices of the outermost ceil(layer_fraction N) particles."""
@@ -53,6 +58,9 @@ class SurfaceAccretion:
         rho = p.rho + drho
         m_new = p.mass + dm
         p.u = (p.mass * p.u + dm * self.accreted_energy(rho)) / m_new
+        if p.ye is not None and self.accreted_ye is not None:
+            p.ye = (p.mass * p.ye + dm * self.accreted_ye) / m_new
+            p.abar = m_new / (p.mass / p.abar + dm / self.accreted_abar)
         p.mass, p.rho = m_new, rho
         p.h = smoothing_length(m_new, rho, self.eta, p.dim)
         accreted_by_id[p.ids] += dm

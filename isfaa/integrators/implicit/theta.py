@@ -219,7 +219,8 @@ class ImplicitTheta:
         if not np.all(rho > 0):
             raise NumericalInstability("trial state with non-positive density")
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
-        return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v)
+        return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
+                           p0.ye, p0.abar)
 
 
 def _predictor(y0: np.ndarray, f0: np.ndarray, dt: float, dim: int) -> np.ndarray:

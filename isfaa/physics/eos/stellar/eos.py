@@ -92,14 +92,15 @@ class StellarEOS:
                                  f"{what} value(s), e.g. {x[bad].ravel()[0]!r}")
         return b[0].shape, [np.ascontiguousarray(x.ravel()) for x in b]
 
-    def _check_density(self, rho):
-        """ValueError if rho ye leaves the table (extrapolation would be garbage)."""
+    def _check_density(self, rho, ye=None):
+        """EOSRangeError if rho ye leaves the table (extrapolation would be garbage);
+        ``ye`` per state, or the composition's."""
         d_lo, d_hi = self._table.d[0], self._table.d[-1]
-        ye = self.composition.ye
-        lo, hi = rho.min(initial=np.inf) * ye, rho.max(initial=-np.inf) * ye
+        d = rho * (self.composition.ye if ye is None else ye)
+        lo, hi = d.min(initial=np.inf), d.max(initial=-np.inf)
         if lo < d_lo * (1.0 - 1e-12) or hi > d_hi * (1.0 + 1e-12):
-            raise EOSRangeError(f"StellarEOS: density outside the table, rho in [{lo / ye:.3g}, "
-                             f"{hi / ye:.3g}] g/cm^3 but rho ye must lie in [{d_lo:.3g}, {d_hi:.3g}]; "
+            raise EOSRangeError(f"StellarEOS: density outside the table, rho ye in [{lo:.3g}, "
+                             f"{hi:.3g}] g/cm^3 but it must lie in [{d_lo:.3g}, {d_hi:.3g}]; "
                              f"widen it with StellarEOS(..., grid=TableGrid(log_d_min=..., "
                              f"log_d_max=...)) or floor the density")
         return rho
@@ -137,16 +138,21 @@ class StellarEOS:
         invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, 0, tg, out)
         return out.reshape(shape)
 
-    def state(self, rho, u, t_guess=None) -> EOSState:
+    def state(self, rho, u, t_guess=None, ye=None, abar=None) -> EOSState:
         """SPH interface: P, c_s, (dP/drho)_u = P_rho - P_T u_rho/u_T, (dP/du)_rho = P_T/u_T,
         T, and (dc/drho)_u, (dc/du)_rho (exact derivatives of the interpolant, with
-        c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho)."""
+        c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho).  ``ye`` and ``abar``:
+        per-state composition (e.g. accreted matter mixed in), else the EOS's own; the
+        electron table depends on rho ye only and the ions on abar, so any mixture of
+        fully ionised nuclides is exact (Coulomb terms aside)."""
         shape, (r, uu) = self._flat(rho, u, positive=(True, False))
-        self._check_density(r)
+        tab, gd, gt, ye0, rgas0, arad = self._kernel_args
+        ye_k = np.full(r.size, ye0) if ye is None else self._flat(ye, r)[1][0]
+        rgas_k = np.full(r.size, rgas0) if abar is None else K_BOLTZMANN / (self._flat(abar, r)[1][0] * AMU)
+        self._check_density(r, None if ye is None else ye_k)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         res = np.empty((7, r.size))
-        tab, gd, gt, ye, rgas, arad = self._kernel_args
-        state_kernel(tab, gd, gt, r, uu, ye, rgas, arad, tg, res)
+        state_kernel(tab, gd, gt, r, uu, ye_k, rgas_k, arad, tg, res)
         c = [res[k].reshape(shape) for k in range(7)]
         return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
 

@@ -398,7 +398,7 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
 @njit(cache=True, parallel=True, error_model="numpy")
 def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
     """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho (rows
-    contiguous: res[c] is one field)."""
+    contiguous: res[c] is one field); ``ye`` and ``rgas`` = k/(abar m_u) per state."""
     lt0 = gt[0]
     inv = gt[1]
     nt = gt.size - 2
@@ -412,14 +412,16 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
             if jg > nt - 2:
                 jg = -1
         r = rho[k]
-        t, i, j = _invert_point(tab, gd, gt, r, u[k], ye, rgas, arad, 0, jg, sc)
+        yk = ye[k]
+        rk = rgas[k]
+        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, 0, jg, sc)
         if j < 0:
-            _full(tab, gd, gt, r, t, ye, rgas, arad, q, sc, 3)
+            _full(tab, gd, gt, r, t, yk, rk, arad, q, sc, 3)
         else:  # reuse the inversion's cell data and d weights
             tj = gt[2 + j]
             dy = gt[3 + j] - tj
             _weights((t - tj) / dy, dy, 3, sc.wy)
-            _full_cell(r, t, ye, rgas, arad, q, sc, 3)
+            _full_cell(r, t, yk, rk, arad, q, sc, 3)
         c2, c2_r, c2_t = _sound(q, r)
         et = q[8]
         c = math.sqrt(c2) if c2 > 0.0 else 0.0
