@@ -12,12 +12,18 @@ groups:
       - integrator: implicit
         fixed: {jacobian_reuse: steps}
         sweep: {courant_multiple: [1, 2, 5, 10, 20, 50], theta: [0.5, 0.75, 1.0]}
+      - integrator: implicit  # no factorisation: GMRES with per-particle diagonal blocks
+        fixed: {jacobian_reuse: steps, solver: newton-krylov, krylov_maxiter: 200}
+        sweep: {preconditioner: [block-jacobi], courant_multiple: [2, 5, 10, 20]}
   - scene: freefall
     fixed: {n: 3000, t_end: 0.45, snap_dt: 0.05}
     integrators:
       - integrator: explicit
       - integrator: implicit
         sweep: {courant_multiple: [1, 2, 5, 10, 20, 50, 100], theta: [0.5, 0.75, 1.0]}
+      - integrator: implicit
+        fixed: {jacobian_reuse: steps, solver: newton-krylov, krylov_maxiter: 200}
+        sweep: {preconditioner: [block-jacobi], courant_multiple: [5, 10, 20]}
   - scene: white_dwarf
     # 1000 particles keep the group to ~1 h on 2 cores; implicit K = 1 (about 2000
     # Newton-Krylov steps) is left out: measured ~100x the explicit cost at N = 1000
@@ -28,3 +34,6 @@ groups:
       - integrator: implicit
         fixed: {solver: newton-krylov}
         sweep: {courant_multiple: [10, 100, 1000], theta: [0.5, 1.0]}
+      - integrator: implicit
+        fixed: {solver: newton-krylov, krylov_maxiter: 200, jacobian_reuse: steps}
+        sweep: {preconditioner: [block-jacobi], courant_multiple: [10, 30]}

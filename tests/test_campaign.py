@@ -95,6 +95,25 @@ def test_bad_campaign_rejected_naming_the_key(data, words):
         assert w in str(err.value)
 
 
+def test_plan_rejects_what_isfaa_run_rejects_across_parameters():
+    # block-Jacobi is only a preconditioner: with the direct solver the run would refuse
+    # it, so the plan must too (before any job starts)
+    data = copy.deepcopy(GOOD)
+    data["groups"][0]["integrators"][1].setdefault("fixed", {})["preconditioner"] = "block-jacobi"
+    with pytest.raises(CampaignError, match="'preconditioner'"):
+        plan_campaign(data)
+
+
+def test_plan_rejects_a_run_directory_inside_another():
+    # a sibling that sweeps only K would own scene~sedov/integrator~implicit/courant_multiple~5,
+    # the parent directory of the theta-swept run .../courant_multiple~5/theta~0.5
+    data = copy.deepcopy(GOOD)
+    data["groups"][0]["integrators"].append({"integrator": "implicit", "sweep": {"courant_multiple": [5]}})
+    data["groups"][0]["integrators"][1]["sweep"] = {"courant_multiple": [5], "theta": [0.5]}
+    with pytest.raises(CampaignError, match="would lie inside run"):
+        plan_campaign(data)
+
+
 def test_plan_runs_paths_and_resources():
     runs = plan_campaign(GOOD)
     assert list(runs) == ["scene~sedov/integrator~explicit",

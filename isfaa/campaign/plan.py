@@ -19,6 +19,7 @@ from typing import Any
 import yaml
 
 from ..params import ParameterError, resolve
+from ..run.runner import validate_values
 from .schema import CampaignError, campaign_schema, check
 
 DEFAULT_RESOURCES = {"mem_mb": 1000, "mem_mb_per_particle": 0.2, "runtime": 10, "runtime_per_particle": 0.01}
@@ -100,9 +101,9 @@ def plan_campaign(data: dict[str, Any], scenes=None) -> dict[str, Run]:
                 where = f"groups[{gi}] ({group['scene']}, {variant['integrator']})"
                 try:
                     values = resolve(scene.params, [overrides])
-                    key = (group["scene"], *(repr(values[k]) for k in scene.params))
+                    key = (group["scene"], *sorted((k, repr(v)) for k, v in values.items()))
                     if key not in validated:
-                        scene.validate(values)
+                        validate_values(scene, values)
                         validated.add(key)
                 except ParameterError as err:
                     raise CampaignError(f"campaign: {where}: {err}") from None
@@ -114,4 +115,18 @@ def plan_campaign(data: dict[str, Any], scenes=None) -> dict[str, Run]:
                 runs[path] = Run(path, group.get("name", group["scene"]), group["scene"], swept, overrides, n,
                                  threads, math.ceil(res["mem_mb"] + res["mem_mb_per_particle"] * n),
                                  math.ceil(res["runtime"] + res["runtime_per_particle"] * n))
+    _check_not_nested(runs)
     return runs
+
+
+def _check_not_nested(runs: dict[str, Run]) -> None:
+    """No run directory may lie inside another's (a group that sweeps fewer keys than a
+    sibling with the same leading keys would put its run.h5 above the sibling's)."""
+    for path in runs:
+        parts = path.split("/")
+        for k in range(1, len(parts)):
+            parent = "/".join(parts[:k])
+            if parent in runs:
+                raise CampaignError(f"campaign: run '{path}' would lie inside run '{parent}'; sweep a "
+                                    "distinguishing key (e.g. a single-valued list) or give the groups "
+                                    "distinct 'name's")

@@ -42,12 +42,7 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     """Validate everything before anything is written."""
     scene = get_scene(scene_name)
     values = resolve(scene.params, layers)
-    _newton_options(values)  # rejects solver/preconditioner combinations
-    try:
-        make_alpha_switch(values["alpha_switch"], values["alpha"], values["alpha_min"])
-    except ValueError as err:
-        raise ParameterError(str(err)) from None
-    scene.validate(values)
+    validate_values(scene, values)
     out = Path(out)
     if (out / RUN_FILE).exists() and not force:
         status = read_run(out).meta.get("status", "unknown")
@@ -56,6 +51,18 @@ def plan_run(scene_name: str, layers: list[dict], out: Path, force: bool) -> Job
     if out.exists() and not out.is_dir():
         raise RunError(f"output path '{out}' exists and is not a directory")
     return Job(scene, values, out)
+
+
+def validate_values(scene: Scene, values: dict) -> None:
+    """ParameterError for combinations the per-parameter checks let through: solver and
+    preconditioner, the alpha switch's range, and the scene's own (e.g. a white dwarf
+    above the limiting mass).  Shared by ``isfaa run`` and campaign planning."""
+    _newton_options(values)
+    try:
+        make_alpha_switch(values["alpha_switch"], values["alpha"], values["alpha_min"])
+    except ValueError as err:
+        raise ParameterError(str(err)) from None
+    scene.validate(values)
 
 
 def _newton_options(values: dict) -> NewtonOptions:
