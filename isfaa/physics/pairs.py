@@ -37,10 +37,13 @@ def gradient_factors(pos, mass, rho, h, offsets, indices, periods, kind, sigma, 
     own = np.empty(indices.size)
     nbr = np.empty(indices.size)
     omega = np.empty(n)
+    coef = np.empty(n)  # sigma / h^(d+2) once per particle, not once per pair
+    for i in nb.prange(n):
+        coef[i] = sigma / h[i] ** (dim + 2)
     for i in nb.prange(n):
         dx = np.empty(dim)
         hi = h[i]
-        ci = sigma / hi ** (dim + 2)
+        ci = coef[i]
         dw_dh = -mass[i] * dim * shape_f(kind, dim, 0.0)  # self term, times h^(d+1)/sigma
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
@@ -49,7 +52,7 @@ def gradient_factors(pos, mass, rho, h, offsets, indices, periods, kind, sigma, 
             q = r / hi
             dfq = shape_df_over_q(kind, dim, q)
             own[e] = ci * dfq
-            nbr[e] = sigma / hj ** (dim + 2) * shape_df_over_q(kind, dim, r / hj)
+            nbr[e] = coef[j] * shape_df_over_q(kind, dim, r / hj)
             dw_dh -= mass[j] * (dim * shape_f(kind, dim, q) + q * q * dfq)
         omega[i] = 1.0 + hi / (dim * rho[i]) * sigma / hi ** (dim + 1) * dw_dh if grad_h else 1.0
     return own, nbr, omega
