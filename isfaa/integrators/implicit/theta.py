@@ -6,6 +6,9 @@ r_1 = r_0 + dt [(1 - theta) v_0 + theta v_1]:
 theta = 1/2 the centred (trapezoidal, second-order, A-stable) scheme of the seed,
 theta = 1 backward Euler (L-stable).  Newton matrix J = I - theta dt df/dy, assembled
 from the enabled terms' analytic blocks over a neighbour list frozen for the step.
+Newton starts from y_0, or (``NewtonOptions.predictor``) from the explicit Euler
+prediction y_0 + dt f(y_0): closer for dynamical flows (Sedov at K = 20: 4x faster,
+fewer cuts), farther for a star in equilibrium, where f(y_0) is mostly noise.
 
 Step control: dt = K dt_Courant (K = ``courant_multiple``); a step whose Newton solve
 fails is rejected and retried with dt/2; after a cut, dt grows back by ``dt_growth``
