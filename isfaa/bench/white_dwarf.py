@@ -10,6 +10,8 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
   ISFAA_WD_N=2000 ISFAA_WD_K=1,10 ISFAA_WD_SOLVER=direct isfaa bench wd_equilibrium
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
+Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
+factorisation or block inverse kept across steps while it still contracts).
 """
 from __future__ import annotations
 
