@@ -114,8 +114,8 @@ class ArtificialViscosity:
                 rates.div_v, rates.curl_v = div_v, curl_v
             if self.balsara:
                 factor = balsara_factors(div_v, curl_v, ctx.eos_state.sound_speed, p.h)
-        if p.alpha is not None:
-            factor = factor * (p.alpha / self.alpha)
+        if p.alpha is not None:  # alpha = 0 (viscosity off) leaves Pi = 0 whatever the switch says
+            factor = factor * (p.alpha / self.alpha) if self.alpha > 0 else np.zeros(p.n)
         return factor
 
     def add(self, ctx, rates) -> None:
