@@ -156,3 +156,16 @@ def test_unconverged_run_is_a_recorded_result(tmp_path, capsys):
         assert f.attrs["status"] == "unconverged" and f.attrs["status_step"] == 1
         assert f.attrs["status_reason"].startswith("step 1: Newton failed to converge")
         assert f["summary"].attrs["steps"] == 0
+
+
+def test_run_time_step_control_takes_alpha_and_beta_as_given():
+    # regression: the control was built positionally, so alpha landed in density_factor
+    # (0.1 intended) and beta in alpha; dt_cfl then used alpha = 2 instead of 1
+    from isfaa.params import resolve
+    from isfaa.run.runner import make_integrator
+    from isfaa.scenes import get_scene
+
+    scene = get_scene("sedov")
+    values = resolve(scene.params, [{"nx": 8, "alpha": 0.7, "beta": 1.3, "courant": 0.25}])
+    ctl = make_integrator(scene.build(values), values).control
+    assert (ctl.alpha, ctl.beta, ctl.courant, ctl.density_factor) == (0.7, 1.3, 0.25, 0.1)

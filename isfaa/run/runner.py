@@ -75,7 +75,8 @@ def _newton_options(values: dict) -> NewtonOptions:
 
 
 def make_integrator(setup: SceneSetup, values: dict):
-    control = TimestepControl(values["courant"], values["force_factor"], values["alpha"], values["beta"])
+    control = TimestepControl(courant=values["courant"], force_factor=values["force_factor"],
+                              alpha=values["alpha"], beta=values["beta"])
     if values["integrator"] == "implicit":
         newton = _newton_options(values)
         return ImplicitTheta(setup.physics, setup.domain, control, values["eta"], values["courant_multiple"],
