@@ -225,8 +225,8 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
 
 
 def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_path):
-    # unrelaxed 500-particle star (bookkeeping only), Mdot_eff = 1e-6 x 1e11 Msun/yr; the
-    # default batch (1e-3 of the layer's mass) loads every few steps.  Budget with the
+    # unrelaxed 500-particle star (bookkeeping only), Mdot_eff = 1e-6 x 1e11 Msun/yr, ~5e-4
+    # of the layer's mass per step; a batch of 5e-3 of it loads every ~10 steps.  Budget with the
     # pending mass counted: round-off at every step; snapshots, taken right after a load,
     # hold M(0) + Mdot_eff t in their Masses exactly (1e-13 relative: summation order).
     from isfaa.io.gadget import read_snapshot
@@ -234,7 +234,7 @@ def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_p
     from isfaa.scenes import get_scene
     from isfaa.units import M_SUN, YEAR
 
-    sets = {"n": 500, "relax": False, "mdot": 1e-6, "t_end": 0.2, "snap_dt": 0.1}
+    sets = {"n": 500, "relax": False, "mdot": 1e-6, "t_end": 0.2, "snap_dt": 0.1, "accretion_batch": 5e-3}
     job = plan_run("wd_accretion", [sets], tmp_path / "acc", force=False)
     rec = run_simulation(job, quiet=True)
     assert rec.meta["status"] == "finished"
