@@ -87,12 +87,14 @@ class Physics:
     def evolves_density(self) -> bool:
         return any(t.name == "continuity" for t in self.pair_terms)
 
-    def eos_state(self, p: ParticleSet) -> EOSState | None:
+    def eos_state(self, p: ParticleSet, idx=slice(None)) -> EOSState | None:
+        """EOS state of the particles ``idx`` (default all), with their own composition
+        where they carry one (an EOS that takes it: StellarEOS)."""
         if self.eos is None:
             return None
-        if p.ye is not None:  # per-particle composition (an EOS that takes it: StellarEOS)
-            return self.eos.state(p.rho, p.u, ye=p.ye, abar=p.abar)
-        return self.eos.state(p.rho, p.u)
+        if p.ye is not None:
+            return self.eos.state(p.rho[idx], p.u[idx], ye=p.ye[idx], abar=p.abar[idx])
+        return self.eos.state(p.rho[idx], p.u[idx])
 
     def context(self, p: ParticleSet, neighbours, timers: Timers) -> RateContext:
         """EOS state, kernel-gradient factors and pair list at the state ``p``."""

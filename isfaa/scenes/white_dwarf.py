@@ -121,13 +121,6 @@ def _star_spec(eos_name: str, composition: str, temperature: float, mass: float)
     return StarSpec(eos, temperature, model)
 
 
-def _eos_state(setup, p: ParticleSet, idx):
-    """EOS state of the particles ``idx``, with their own composition where they carry one."""
-    if p.ye is None:
-        return setup.physics.eos.state(p.rho[idx], p.u[idx])
-    return setup.physics.eos.state(p.rho[idx], p.u[idx], ye=p.ye[idx], abar=p.abar[idx])
-
-
 def central_mask(p: ParticleSet, k: int = CENTRAL_PARTICLES) -> np.ndarray:
     """Indices of the k particles nearest the centre of mass."""
     com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
@@ -189,7 +182,7 @@ class WhiteDwarf(Scene):
     def diagnostics(self, setup, p, t, values) -> dict[str, float]:
         core = central_mask(p)
         out = {"rho_c": float(np.mean(p.rho[core])), "rho_max": float(np.max(p.rho))}
-        state = _eos_state(setup, p, core)
+        state = setup.physics.eos_state(p, core)
         if state.temperature is not None:
             out["T_c"] = float(np.mean(state.temperature))
         return out
@@ -198,7 +191,7 @@ class WhiteDwarf(Scene):
         spec: StarSpec = setup.data["spec"]
         model = spec.model
         e_grav0 = abs(series["e_pot"][0])
-        eos = _eos_state(setup, p, slice(None))
+        eos = setup.physics.eos_state(p)
         thermal = 3.0 * float(np.sum(p.mass * eos.pressure / p.rho))
         com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
         r = np.sort(np.sqrt(np.sum((p.pos - com) ** 2, axis=1)))

@@ -107,10 +107,11 @@ class ArtificialViscosity:
         """Per-particle multiplier of Pi: Balsara f_i times alpha_i / alpha."""
         p = ctx.particles
         factor = np.ones(p.n)
-        if self.balsara or self.alpha_switch is not None:
+        record = rates is not None and self.alpha_switch is not None  # the switch reads them after the step
+        if self.balsara or record:
             div_v, curl_v = velocity_div_curl(p.pos, p.vel, p.mass, p.rho, ctx.grad_own,
                                               ctx.offsets, ctx.indices, ctx.periods)
-            if rates is not None and self.alpha_switch is not None:
+            if record:
                 rates.div_v, rates.curl_v = div_v, curl_v
             if self.balsara:
                 factor = balsara_factors(div_v, curl_v, ctx.eos_state.sound_speed, p.h)
