@@ -125,6 +125,31 @@ def test_modified_newton_is_only_linear_and_reuses_the_factorisation():
     assert np.max(r[1:] / r[:-1] ** 2) > 10.0
 
 
+def test_outrun_neighbour_list_restarts_newton_from_the_solution():
+    # A skin of 1e-9 search radii: every step outruns its frozen list (the wave moves particles
+    # by ~2e-3 of the spacing), so the list is rebuilt around the converged state and Newton
+    # restarted there.  Pairs gained at the rebuild sit at the kernel's edge (W, grad W -> 0),
+    # so the restart costs at most one iteration (measured 0; a fresh solve from y0 would
+    # repeat all 3-4) and the end state is the wide-skin one to the Newton tolerance.
+    def run(skin):
+        p, domain, physics = _wave()
+        integ = ImplicitTheta(physics, domain, TimestepControl(), ETA, courant_multiple=1e6, theta=0.5,
+                              newton=NewtonOptions(tol=1e-10, predictor=False), skin=skin)
+        state = SimState(p)
+        integ.start(state)
+        recs = [integ.step(state, 0.2) for _ in range(3)]
+        return state, recs
+
+    wide, wide_recs = run(0.1)
+    tight, tight_recs = run(1e-9)
+    assert all(r.extra["list_rebuilds"] == 0 for r in wide_recs)
+    assert all(r.extra["list_rebuilds"] >= 1 for r in tight_recs)
+    for w, t in zip(wide_recs, tight_recs):
+        assert t.extra["newton_iterations"] <= w.extra["newton_iterations"] + 1
+    # same solution: velocities agree to ~ the Newton tolerance times the velocity scale (c_s = 1)
+    np.testing.assert_allclose(tight.particles.vel, wide.particles.vel, atol=1e-8)
+
+
 @pytest.fixture(scope="module")
 def wave_reference():
     # fine-dt reference: theta = 1/2 with 64 steps of 0.125/64; its error is (1/4)^2 = 1/16

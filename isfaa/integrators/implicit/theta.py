@@ -60,6 +60,7 @@ class ImplicitTheta:
         self._steps_since_sort = 0
         self._factor_key = None  # (particle order version, dt) of the solver's current factorisation
         self._order_version = 0
+        self._rebuilds_in_step = 0
         self.builds = 0
         self.matrix_stats: dict[str, float] = {}
 
@@ -114,10 +115,12 @@ class ImplicitTheta:
             dt = min(dt, self._dt_prev * self.dt_growth)
         if not np.isfinite(dt) or dt <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant})")
-        rejected, iterations, result = 0, 0, None
+        rejected, iterations, linear, result = 0, 0, 0, None
+        self._rebuilds_in_step = 0
         while True:
             result = self._attempt(state, dt)
             iterations += result.iterations
+            linear += result.linear_iterations
             if result.converged:
                 break
             rejected += 1
@@ -132,7 +135,7 @@ class ImplicitTheta:
         e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
         extra = {"newton_iterations": iterations, "newton_residual": result.norms[-1],
                  "rejected_steps": rejected, "dt_cut": float(rejected > 0 or dt < target * (1 - 1e-12)),
-                 "linear_iterations": result.linear_iterations}
+                 "linear_iterations": linear, "list_rebuilds": self._rebuilds_in_step}
         return StepRecord(state.time, dt, dt_courant, dt_cfl, dt_force, np.inf, p.kinetic_energy(),
                           p.internal_energy(), e_pot, p.momentum(), extra)
 
@@ -155,6 +158,8 @@ class ImplicitTheta:
         if self.physics.evolves_density:
             rho_guess = np.clip(p0.rho + dt * f0.drho, 0.5 * p0.rho, 2.0 * p0.rho)
             h_guess = smoothing_length(p0.mass, rho_guess, self.eta, dim)
+        start = None  # Newton's start: the prediction, then the last solution after a list rebuild
+        spent = [0, 0]  # Newton and GMRES iterations of the passes before a list rebuild
         for _ in range(3):
             self._ensure_list(pos_guess, h_guess)
             nl, jac = self._list, self._jac
@@ -184,13 +189,16 @@ class ImplicitTheta:
 
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
-            guess = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
+            if start is None:
+                start = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
             result = newton_solve(lambda y: residual(y.reshape(y0.shape)),
                                   lambda y: jacobian(y.reshape(y0.shape)),
-                                  guess.ravel(), scale.ravel(), self.solver, self.newton,
+                                  start.ravel(), scale.ravel(), self.solver, self.newton,
                                   factored=self._reusable_factor(jac, dt))
             if self.solver.factorizations != factorizations:
                 self._factor_key = (self._order_version, dt)
+            result.iterations += spent[0]
+            result.linear_iterations += spent[1]
             if not result.converged:
                 return result
             y = result.y.reshape(y0.shape)
@@ -200,7 +208,12 @@ class ImplicitTheta:
                 state.particles, state.rates = q, cache["rates"]
                 state.eos_state = cache["ctx"].eos_state
                 return result
-            pos_guess, h_guess = q.pos, q.h  # outran the frozen list: rebuild around the solution
+            # outran the frozen list: rebuild it around the solution and restart Newton there
+            # (pairs gained or lost sit at the kernel's edge, where W and grad W vanish, so
+            # the residual there is small: one or two iterations instead of a fresh solve)
+            pos_guess, h_guess, start = q.pos, q.h, y
+            spent = [result.iterations, result.linear_iterations]
+            self._rebuilds_in_step += 1
             self._list = None
         raise NumericalInstability("particles moved beyond the neighbour list three times in one step")
 
