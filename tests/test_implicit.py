@@ -150,6 +150,42 @@ def test_outrun_neighbour_list_restarts_newton_from_the_solution():
     np.testing.assert_allclose(tight.particles.vel, wide.particles.vel, atol=1e-8)
 
 
+class _GuessRecordingGas(IdealGas):
+    """Ideal gas in CGS (so it has a T) that takes a T guess, as StellarEOS does, and records
+    what it was given; its answer does not depend on the guess."""
+
+    takes_temperature_guess = True
+
+    def __init__(self, log):
+        super().__init__(GAMMA, mean_molecular_weight=1.0)
+        object.__setattr__(self, "log", log)
+
+    def state(self, rho, u, t_guess=None):
+        self.log.append(None if t_guess is None else np.array(t_guess))
+        return super().state(rho, u)
+
+
+@pytest.mark.parametrize("integrator", ["explicit", "implicit"])
+def test_integrators_start_the_eos_inversion_at_the_previous_temperature(integrator):
+    from isfaa.integrators import ExplicitKDK
+
+    p, domain, physics = _wave()
+    log = []
+    physics = Physics(physics.kernel, physics.periods, _GuessRecordingGas(log), physics.pair_terms, None,
+                      grad_h=False)
+    if integrator == "explicit":
+        integ = ExplicitKDK(physics, domain, TimestepControl(), ETA)
+    else:
+        integ = ImplicitTheta(physics, domain, TimestepControl(), ETA, courant_multiple=5.0)
+    state = SimState(p)
+    integ.start(state)
+    assert log == [None]  # nothing to start from yet
+    t_start = state.eos_state.temperature.copy()
+    integ.step(state, 1.0)
+    # every EOS call of the step (one in KDK, one per residual in Newton) got T at the step's start
+    assert len(log) >= 2 and all(g is not None and np.array_equal(g, t_start) for g in log[1:])
+
+
 @pytest.fixture(scope="module")
 def wave_reference():
     # fine-dt reference: theta = 1/2 with 64 steps of 0.125/64; its error is (1/4)^2 = 1/16

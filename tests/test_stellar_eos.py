@@ -356,3 +356,17 @@ def test_per_state_composition_equals_the_eos_of_that_composition(eos):
     mixed = eos.state(rho, u, ye=np.full(10, he.composition.ye), abar=np.full(10, he.composition.abar))
     for name in ("pressure", "temperature", "sound_speed", "dp_drho", "dp_du", "dc_drho", "dc_du"):
         np.testing.assert_allclose(getattr(mixed, name), getattr(ref, name), rtol=1e-13, err_msg=name)
+
+
+def test_state_with_a_temperature_guess_is_the_same_state(eos):
+    # The integrators pass the previous step's T as the inversion's start (Physics.eos_state);
+    # the guess only picks where the table-cell search starts, the root is the same: every
+    # field agrees to round-off whether the guess is right, 3x off either way, or absent.
+    rho = 10.0 ** RNG.uniform(0.0, 10.0, 300)
+    temp = 10.0 ** RNG.uniform(4.0, 10.0, 300)
+    u = eos.thermo(rho, temp).energy
+    ref = eos.state(rho, u)
+    for guess in (temp, 3.0 * temp, temp / 3.0):
+        st = eos.state(rho, u, t_guess=guess)
+        for name in ("pressure", "sound_speed", "dp_drho", "dp_du", "temperature", "dc_drho", "dc_du"):
+            np.testing.assert_allclose(getattr(st, name), getattr(ref, name), rtol=1e-12, err_msg=name)

@@ -17,7 +17,7 @@ from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics, Rates
 from ..physics.density import smoothing_length
 from ..timing import Timers
-from .state import NumericalInstability, SimState, StepRecord, check_state, permute_rates
+from .state import NumericalInstability, SimState, StepRecord, check_state, permute_rates, previous_temperature
 from .timestep import TimestepControl, density_timestep, state_courant_dt
 
 
@@ -42,7 +42,7 @@ class ExplicitKDK:
         if self.physics.needs_pairs:
             with self.timers.section("neighbours"):
                 nl = self.neighbours.current(p)
-        state.rates, state.eos_state = self.physics.rates(p, nl, self.timers)
+        state.rates, state.eos_state = self.physics.rates(p, nl, self.timers, previous_temperature(state))
 
     def refresh(self, state: SimState) -> None:
         """Re-evaluate the rates after the particles were changed between steps."""

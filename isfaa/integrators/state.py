@@ -48,6 +48,12 @@ class StepRecord:
         return self.e_kin + self.e_int + self.e_pot
 
 
+def previous_temperature(state: SimState) -> np.ndarray | None:
+    """The temperatures of the last EOS evaluation (a start for the next T inversion), or None."""
+    eos = state.eos_state
+    return None if eos is None else eos.temperature
+
+
 def permute_rates(state: SimState, order: np.ndarray) -> None:
     """Reorder the stored rates and EOS state after the particles were permuted by ``order``."""
     r = state.rates

@@ -27,7 +27,7 @@ from ...physics.assembly import Physics
 from ...physics.density import smoothing_length
 from ...physics.jacobian import BlockJacobian
 from ...timing import Timers
-from ..state import ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates
+from ..state import ConvergenceFailure, previous_temperature, NumericalInstability, SimState, StepRecord, check_state, permute_rates
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve
@@ -69,8 +69,8 @@ class ImplicitTheta:
         return self.builds
 
     # -- rates at a state -------------------------------------------------------
-    def _evaluate(self, p: ParticleSet, nl: NeighbourList):
-        return self.physics.evaluate(p, nl, self.timers)
+    def _evaluate(self, p: ParticleSet, nl: NeighbourList, t_guess=None):
+        return self.physics.evaluate(p, nl, self.timers, t_guess)
 
     def start(self, state: SimState) -> None:
         sort_particles_morton(state.particles)
@@ -82,7 +82,7 @@ class ImplicitTheta:
     def refresh(self, state: SimState) -> None:
         """Re-evaluate the rates after the particles were changed between steps."""
         self._ensure_list(state.particles.pos, state.particles.h)
-        state.rates, ctx = self._evaluate(state.particles, self._list)
+        state.rates, ctx = self._evaluate(state.particles, self._list, previous_temperature(state))
         state.eos_state = ctx.eos_state
 
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
@@ -152,6 +152,7 @@ class ImplicitTheta:
         """One Newton solve of the step of length dt; on success update ``state``."""
         p0, f0 = state.particles, state.rates
         dim, theta = p0.dim, self.theta
+        t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
         pos_guess = p0.pos + dt * p0.vel + 0.5 * dt * dt * f0.acc  # explicit prediction of the end state
         self.domain.wrap(pos_guess)
         h_guess = p0.h
@@ -176,7 +177,7 @@ class ImplicitTheta:
 
             def residual(y):
                 q = trial_state(y)
-                rates, ctx = self._evaluate(q, nl)
+                rates, ctx = self._evaluate(q, nl, t_guess)
                 cache["y"], cache["q"], cache["rates"], cache["ctx"] = y, q, rates, ctx
                 return (y - explicit_part - dt * theta * _pack_rates(rates)).ravel()
 

@@ -56,6 +56,7 @@ class StellarEOS:
     radiation: bool = True
     grid: TableGrid = TableGrid()
     name: str = "stellar"
+    takes_temperature_guess = True  # state(..., t_guess=...): see Physics.eos_state
     _table: HelmTable = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
