@@ -6,6 +6,8 @@ within a step, and h = eta (m/rho)^(1/d), so the FD perturbs exactly what the im
 step perturbs: v_k moves r_k by dxdv * dv, rho_k moves h_k.  With grad_h=False (Omega = 1)
 the analytic blocks are the exact derivative, so every column must match the FD column.
 """
+import sys
+
 import numba
 import numpy as np
 import pytest
@@ -225,6 +227,32 @@ def test_gravity_jacobian_with_all_pairs_matches_finite_differences(dim):
     # uses its exact piecewise slope, so analytic == FD up to FD truncation/round-off (measured ~3e-8)
     err = _column_errors(d_an[:, vel_cols], d_fd[:, vel_cols])
     assert err.max() < COLUMN_RTOL
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_adaptive_softening_gravity_jacobian_has_its_density_columns(dim, monkeypatch):
+    # Softening e_i = h_i = eta (m/rho_i)^(1/d) (the white-dwarf default): the softened force
+    # of every pair inside q_max e_ij depends on rho_i and rho_j.  Continuity is on so that h
+    # follows rho, as in the implicit step; grad_h=False makes the continuity blocks exact, so
+    # every column must match, the rho columns included (measured max error 5e-8 in 2D, 6.3e-8
+    # in 3D; without them the rho columns are missing outright, error 1).
+    # Before those columns existed the white dwarf's random-rho J.v was off by 4.4e-3 with
+    # grad-h off (2.5e-2 of the off-identity part), now 4e-8.
+    # rho step 1e-7 instead of 1e-4: the force factor is linear between table nodes 5e-4
+    # apart in q, and a relative step of 1e-4 in e moves q across nodes in most pairs, where
+    # the FD blends two slopes (measured column error 2e-4 from that alone).
+    monkeypatch.setattr(sys.modules[__name__], "STEP_RHO", 1e-7)
+    p, periods, k = _particles(dim, periodic=False)
+    phys = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
+    nl = _all_pairs_list(p, periods, dim)
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    nvar = dim + 2
+    rho_cols = np.array([c % nvar == dim + 1 for c in range(p.n * nvar)])
+    vel_rows = np.array([c % nvar < dim for c in range(p.n * nvar)])
+    assert np.linalg.norm(d_fd[np.ix_(vel_rows, rho_cols)]) > 0  # the softening does couple them
+    err = _column_errors(d_an, d_fd)
+    assert err.max() < COLUMN_RTOL, (err[rho_cols].max(), err[~rho_cols].max())
 
 
 def _reference_dense(jac, offsets, indices, nvar):

@@ -47,6 +47,7 @@ class RateContext:
     periods: np.ndarray
     eos_state: EOSState | None
     kernel: Kernel
+    h_from_rho: bool = False  # h = eta (m/rho)^(1/d) follows the evolved density (Jacobian chain rule)
 
 
 @dataclass(frozen=True)
@@ -115,7 +116,7 @@ class Physics:
                                          self.periods, self.kernel.kind, self.kernel.sigma, self.grad_h)
         offsets = None if neighbours is None else neighbours.offsets
         indices = None if neighbours is None else neighbours.indices
-        return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel)
+        return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel, self.evolves_density)
 
     def add_jacobian(self, ctx: RateContext, jac, dxdv: float, timers: Timers) -> None:
         """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step)."""

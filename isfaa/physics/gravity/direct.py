@@ -97,11 +97,16 @@ def _slope(table, q, q_max):
 
 
 @nb.njit(cache=True, parallel=True)
-def near_field_jacobian(pos, mass, eps, offsets, indices, periods, g_const, force_tab, q_max,
+def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_const, force_tab, q_max,
                         dxdv, blocks, diag_slot, pair_slot):
-    """d a_i / d v for the pairs of the neighbour list: a_i = -G sum_j m_j Phi(r) r_ij gives
-    d a_i/d r_ij = -G m_j [Phi I + Phi'(r) r_ij r_ij^T / r]; softening lengths held fixed."""
+    """d a_i / d(v, rho) for the pairs of the neighbour list: a_i = -G sum_j m_j Phi(r, e_ij) r_ij,
+    e_ij = (e_i + e_j)/2, gives d a_i/d r_ij = -G m_j [Phi I + Phi_r r_ij r_ij^T / r] and, inside
+    the softening (q = r/e_ij < q_max), d a_i/d rho_k = -G m_j Phi_e (deps_drho_k / 2) r_ij for
+    k = i, j, with Phi_e = dPhi/de = -(d Phi + r Phi_r)/e (Phi = F(q)/e^d up to a constant).
+    ``deps_drho``: d e_k/d rho_k per particle (-h/(d rho) for adaptive softening e = h(rho),
+    0 for a fixed length)."""
     n, dim = pos.shape
+    ir = dim + 1
     for i in nb.prange(n):
         dx = np.empty(dim)
         di = diag_slot[i]
@@ -134,6 +139,12 @@ def near_field_jacobian(pos, mass, eps, offsets, indices, periods, g_const, forc
                     d = c * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
                     blocks[di, a, b] -= d
                     blocks[sj, a, b] += d
+            if q < q_max:
+                phi_e = -(dim * phi + r * phi_r) / ep
+                ce = -0.5 * g_const * mass[j] * phi_e
+                for a in range(dim):
+                    blocks[di, a, ir] += ce * deps_drho[i] * dx[a]
+                    blocks[sj, a, ir] += ce * deps_drho[j] * dx[a]
 
 
 @dataclass(frozen=True)
@@ -166,11 +177,16 @@ class SoftenedGravity(ABC):
         rates.potential[:] = phi
 
     def add_jacobian(self, ctx, jac, dxdv: float) -> None:
-        """Near-field blocks only (pairs inside the kernel support); the far field is left
-        to the residual (inexact Newton) or to the Newton-Krylov solver."""
+        """Near-field blocks only (pairs inside the kernel support), including the softening's
+        dependence on rho where e = h(rho) (``ctx.h_from_rho``); the far field is left to
+        the residual (inexact Newton) or to the Newton-Krylov solver."""
         p = ctx.particles
         tab = softening_table(self.kernel)
-        near_field_jacobian(p.pos, p.mass, self.softening_lengths(p), ctx.offsets, ctx.indices,
+        if self.softening is None and ctx.h_from_rho:
+            deps_drho = -p.h / (p.dim * p.rho)
+        else:
+            deps_drho = np.zeros(p.n)
+        near_field_jacobian(p.pos, p.mass, self.softening_lengths(p), deps_drho, ctx.offsets, ctx.indices,
                             ctx.periods, self.g_const, tab.force, tab.q_max, dxdv, jac.blocks,
                             jac.diag_slot, jac.pair_slot)
 
