@@ -335,6 +335,241 @@ def test_pattern_of_a_hand_made_list_with_empty_and_trailing_diagonal_rows():
     assert np.array_equal(jac.newton_matrix(0.5).toarray(), np.eye(8))
 
 
+def test_grad_h_jacobian_has_the_omega_derivatives_of_the_first_ring():
+    """grad_h=True: Omega_i depends on rho_i (through h_i) and on the positions of i and its
+    neighbours; the blocks carry all of that (``pairs.omega_derivatives``), and for a_i's
+    dependence on a neighbour's Omega_j its rho_j part and the pair's own share of the
+    positions.  Left out: Omega_j's dependence on j's other neighbours (the second ring,
+    outside the first-ring pattern).  So continuity is exact, every u and rho column is
+    exact, and only the velocity columns of the pressure force keep an error.
+    Measured (relative 2-norm, theta dt = 0.02; before these derivatives in brackets):
+    continuity alone worst column 3e-10 / 8e-10 (0.45 / 1.4); all terms: rho columns 7e-8 /
+    3e-11 (0.25 / 0.34), worst velocity column 0.060 / 0.019, whole D 0.010 / 0.0054
+    (0.018 / 0.020); contraction factor ||I - J_an^-1 J_exact||_2 of Newton 0.0071 / 0.0028
+    (0.013 / 0.0094).  The contraction still grows with theta dt (3D: 9.6 at 0.2, 78 at 1.0,
+    against 7.0 and 1900 before), so only the small-step value is asserted."""
+    for dim in (2, 3):
+        p, periods, k = _particles(dim, periodic=True)
+        nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+        nvar = dim + 2
+        kind = np.arange(p.n * nvar) % nvar
+        cont = Physics(k, periods, IdealGas(5 / 3), (Continuity(),), None, grad_h=True)
+        err = _column_errors(_analytic(cont, p, nl, DXDV).rate_matrix().toarray(), _fd_jacobian(cont, p, nl, DXDV))
+        assert err.max() < COLUMN_RTOL, f"{dim}D continuity worst column {err.max():.2e}"
+        phys = Physics(k, periods, IdealGas(5 / 3), tuple(f() for f in TERMS.values()), None, grad_h=True)
+        d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+        d_fd = _fd_jacobian(phys, p, nl, DXDV)
+        err = _column_errors(d_an, d_fd)
+        assert err[kind >= dim].max() < COLUMN_RTOL, f"{dim}D worst u/rho column {err[kind >= dim].max():.2e}"
+        assert err[kind < dim].max() < 0.1, f"{dim}D worst velocity column {err[kind < dim].max():.3f}"
+        assert np.linalg.norm(d_an - d_fd) / np.linalg.norm(d_fd) < 0.015
+        # contraction factor of Newton with this matrix near the solution: ||I - J_an^-1 J_fd||_2
+        eye = np.eye(d_fd.shape[0])
+        j_an, j_fd = eye - DXDV * d_an, eye - DXDV * d_fd
+        contraction = np.linalg.norm(eye - np.linalg.solve(j_an, j_fd), 2)
+        assert contraction < 0.01, f"{dim}D contraction {contraction:.3g}"
+
+
+def _smooth_columns(p, nl, periods, dxdv, viscosity):
+    """Mask of the columns whose FD stencil crosses no kink of the rates.
+
+    The Jacobian only needs first derivatives, which are continuous, but a central
+    difference across a jump of the second derivative is only first-order accurate
+    (error ~ step * jump), so such a column says nothing about the Jacobian at 1e-6.
+    Kinks: the viscosity switches off at w = v_ij . r_ij = 0; the kernel gradient's second
+    derivative jumps at q = r/h in KERNEL_KINKS.  A velocity step moves r_k by dxdv * STEP_V;
+    a rho step changes h_k by STEP_RHO / d relative (twice that at the outer points of
+    its fourth-order stencil).  Some margin is kept."""
+    dim, nvar = p.dim, p.dim + 2
+    ok = np.ones(p.n * nvar, bool)
+    for i in range(p.n):
+        for j in nl.indices[nl.offsets[i]:nl.offsets[i + 1]]:
+            dx = _min_image(p.pos[i] - p.pos[j], periods)
+            dv = p.vel[i] - p.vel[j]
+            r = np.linalg.norm(dx)
+            dw = STEP_V * np.abs(dx + dxdv * dv)   # change of w per velocity component
+            dr = STEP_V * dxdv * np.abs(dx) / r    # change of r per velocity component
+            near = np.zeros(dim, bool)
+            if viscosity:
+                near |= abs(dv @ dx) <= 2 * dw
+            for hk in (p.h[i], p.h[j]):
+                near |= np.min(np.abs(r / hk - KERNEL_KINKS)) <= 2 * dr / hk
+            for k in (i, j):
+                ok[k * nvar:k * nvar + dim] &= ~near
+            q = r / p.h[i]  # rho_i moves h_i, so q_ij = r / h_i, by up to 2 q STEP_RHO / d
+            if np.min(np.abs(q - KERNEL_KINKS)) <= 3 * q * STEP_RHO / dim:
+                ok[i * nvar + dim + 1] = False
+    return ok
+
+
+TERMS = {"continuity": Continuity, "pressure": PressureForce,
+         "viscosity": lambda: ArtificialViscosity(1.0, 2.0, 0.01)}
+
+
+@pytest.mark.parametrize("dim", [1, 2, 3])
+@pytest.mark.parametrize("names", [("continuity",), ("pressure",), ("viscosity",),
+                                   ("continuity", "pressure", "viscosity")],
+                         ids=["continuity", "pressure", "viscosity", "all"])
+def test_pair_term_jacobian_matches_finite_differences(dim, names):
+    p, periods, k = _particles(dim, periodic=True)
+    phys = Physics(k, periods, IdealGas(5 / 3), tuple(TERMS[t]() for t in names), None, grad_h=False)
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+    smooth = _smooth_columns(p, nl, periods, DXDV, "viscosity" in names)
+    # columns skipped for a kink inside their stencil: measured 0 (1D, 3D) and 2 of 144 (2D)
+    assert np.count_nonzero(~smooth) <= 0.02 * smooth.size
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    # the matrix is not trivially zero: every particle has coupled neighbours
+    assert np.count_nonzero(np.linalg.norm(d_fd, axis=0)) >= p.n
+    err = np.where(smooth, _column_errors(d_an, d_fd), 0.0)
+    worst = int(np.argmax(err))
+    assert err.max() < COLUMN_RTOL, (f"column {worst} (particle {worst // (dim + 2)}, unknown "
+                                     f"{worst % (dim + 2)}): relative error {err.max():.2e}")
+
+
+def test_finite_difference_check_sees_the_position_chain_rule():
+    """The check has teeth: dropping the d f/d r * dxdv part (dxdv = 0 in the analytic
+    blocks while the FD moves r by dxdv * dv) fails it by orders of magnitude."""
+    p, periods, k = _particles(2, periodic=True)
+    phys = Physics(k, periods, IdealGas(5 / 3), tuple(f() for f in TERMS.values()), None, grad_h=False)
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(2, -0.5), skin=0.3, sort_rows=True)
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    wrong = _analytic(phys, p, nl, 0.0).rate_matrix().toarray()
+    assert _column_errors(wrong, d_fd)[np.arange(d_fd.shape[1]) % 4 < 2].max() > 1e3 * COLUMN_RTOL
+
+
+def _all_pairs_list(p, periods, dim):
+    # h = 10 >> box: every pair is within the (huge) search radius, so the near-field
+    # Jacobian covers every pair the direct sum couples
+    return build_neighbour_list(p.pos, np.full(p.n, 10.0), periods, np.full(dim, -0.5), skin=0.0,
+                                sort_rows=True)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_gravity_jacobian_with_all_pairs_matches_finite_differences(dim):
+    p, periods, k = _particles(dim, periodic=False)
+    phys = Physics(k, periods, None, (), DirectGravity(k, 1.0, 0.05), grad_h=False)
+    nl = _all_pairs_list(p, periods, dim)
+    assert nl.n_pairs == p.n * (p.n - 1)
+    jac = _analytic(phys, p, nl, DXDV)
+    d_an = jac.rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    # With fixed softening gravity depends on positions only: u and rho columns vanish.
+    nvar = dim + 2
+    vel_cols = np.array([c % nvar < dim for c in range(p.n * nvar)])
+    assert np.all(d_fd[:, ~vel_cols] == 0.0) and np.all(d_an[:, ~vel_cols] == 0.0)
+    # 1e-6: the force factor is a linear interpolant on a 4097-node table and the Jacobian
+    # uses its exact piecewise slope, so analytic == FD up to FD truncation/round-off (measured ~3e-8)
+    err = _column_errors(d_an[:, vel_cols], d_fd[:, vel_cols])
+    assert err.max() < COLUMN_RTOL
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_adaptive_softening_gravity_jacobian_has_its_density_columns(dim, monkeypatch):
+    # Softening e_i = h_i = eta (m/rho_i)^(1/d) (the white-dwarf default): the softened force
+    # of every pair inside q_max e_ij depends on rho_i and rho_j.  Continuity is on so that h
+    # follows rho, as in the implicit step; grad_h=False makes the continuity blocks exact, so
+    # every column must match, the rho columns included (measured max error 5e-8 in 2D, 6.3e-8
+    # in 3D; without them the rho columns are missing outright, error 1).
+    # Before those columns existed the white dwarf's random-rho J.v was off by 4.4e-3 with
+    # grad-h off (2.5e-2 of the off-identity part), now 4e-8.
+    # rho step 1e-7 instead of 1e-4: the force factor is linear between table nodes 5e-4
+    # apart in q, and a relative step of 1e-4 in e moves q across nodes in most pairs, where
+    # the FD blends two slopes (measured column error 2e-4 from that alone).
+    monkeypatch.setattr(sys.modules[__name__], "STEP_RHO", 1e-7)
+    p, periods, k = _particles(dim, periodic=False)
+    phys = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
+    nl = _all_pairs_list(p, periods, dim)
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    nvar = dim + 2
+    rho_cols = np.array([c % nvar == dim + 1 for c in range(p.n * nvar)])
+    vel_rows = np.array([c % nvar < dim for c in range(p.n * nvar)])
+    assert np.linalg.norm(d_fd[np.ix_(vel_rows, rho_cols)]) > 0  # the softening does couple them
+    err = _column_errors(d_an, d_fd)
+    assert err.max() < COLUMN_RTOL, (err[rho_cols].max(), err[~rho_cols].max())
+
+
+def _reference_dense(jac, offsets, indices, nvar):
+    """D assembled independently from the blocks: block row i holds the columns
+    {i} u neighbours(i) in increasing order, one slot each."""
+    n = offsets.size - 1
+    d = np.zeros((n * nvar, n * nvar))
+    for i in range(n):
+        cols = sorted(set(indices[offsets[i]:offsets[i + 1]].tolist()) | {i})
+        assert len(cols) == jac.slot_start[i + 1] - jac.slot_start[i]
+        for s, j in enumerate(cols):
+            d[i * nvar:(i + 1) * nvar, j * nvar:(j + 1) * nvar] = jac.blocks[jac.slot_start[i] + s]
+    return d
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_newton_matrix_is_identity_minus_factor_times_rate_matrix(dim):
+    p, periods, k = _particles(dim, periodic=True, seed=3)
+    phys = Physics(k, periods, IdealGas(5 / 3), tuple(f() for f in TERMS.values()), None, grad_h=False)
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+    jac = _analytic(phys, p, nl, DXDV)
+    nvar = dim + 2
+    ref = _reference_dense(jac, nl.offsets, nl.indices, nvar)
+    assert np.abs(ref).max() > 0
+    # rate_matrix is computed as (I + D) - I: exact off the diagonal, round-off (~eps * 1)
+    # on diagonal entries
+    np.testing.assert_allclose(jac.rate_matrix().toarray(), ref, rtol=0, atol=4 * np.finfo(float).eps)
+    eye = np.eye(ref.shape[0])
+    for f in (0.0, 0.37, 2.5e-3):
+        m = jac.newton_matrix(f)
+        assert isinstance(m, sp.csr_matrix) and m.shape == ref.shape
+        # same IEEE operations (1 - f*b): equal to a few ulps of the largest entry
+        np.testing.assert_allclose(m.toarray(), eye - f * ref, rtol=0,
+                                   atol=4 * np.finfo(float).eps * max(1.0, f * np.abs(ref).max()))
+
+
+@pytest.mark.parametrize("dim, periodic", [(1, True), (2, True), (3, True), (2, False)])
+def test_pattern_sorted_with_diagonal_and_expected_nnz(dim, periodic):
+    p, periods, _ = _particles(dim, periodic, seed=1, n={1: 40, 2: 100, 3: 125}[dim])
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.1, sort_rows=True)
+    nvar = dim + 2
+    jac = BlockJacobian.from_pairs(nl.offsets, nl.indices, nvar)
+    n, pairs = p.n, nl.n_pairs
+    assert pairs > 0
+    assert jac.cols.size == (pairs + n) * nvar**2
+    assert jac.shape == (n * nvar, n * nvar)
+    assert jac.blocks.shape == (pairs + n, nvar, nvar)
+    m = jac.newton_matrix(0.1)
+    assert m.nnz == (pairs + n) * nvar**2
+    assert m.has_sorted_indices
+    indptr, cols = jac.indptr, jac.cols
+    for i in range(n):
+        expect_blocks = sorted(set(nl.indices[nl.offsets[i]:nl.offsets[i + 1]].tolist()) | {i})
+        for a in range(nvar):
+            row = cols[indptr[i * nvar + a]:indptr[i * nvar + a + 1]]
+            assert np.all(np.diff(row) > 0)                        # strictly sorted
+            assert i * nvar + a in row                             # diagonal entry present
+            block_cols = row[::nvar] // nvar
+            assert block_cols.tolist() == expect_blocks            # one block per neighbour, sorted
+            assert np.array_equal(row, (block_cols[:, None] * nvar + np.arange(nvar)).ravel())
+        # the diagonal slot is the block of column i, every pair slot that of its j
+        assert expect_blocks[jac.diag_slot[i] - jac.slot_start[i]] == i
+        for e in range(nl.offsets[i], nl.offsets[i + 1]):
+            assert expect_blocks[jac.pair_slot[e] - jac.slot_start[i]] == nl.indices[e]
+
+
+def test_pattern_of_a_hand_made_list_with_empty_and_trailing_diagonal_rows():
+    # row 0: neighbours after i; row 1 and 3: all before i (diagonal block last); row 2: none
+    offsets = np.array([0, 2, 3, 3, 4], np.int64)
+    indices = np.array([1, 3, 0, 0], np.int32)
+    jac = BlockJacobian.from_pairs(offsets, indices, 2)
+    assert jac.slot_start.tolist() == [0, 3, 5, 6, 8]
+    assert jac.diag_slot.tolist() == [0, 4, 5, 7]
+    assert jac.pair_slot.tolist() == [1, 2, 3, 6]
+    expect_rows = [[0, 1, 2, 3, 6, 7], [0, 1, 2, 3, 6, 7], [0, 1, 2, 3], [0, 1, 2, 3],
+                   [4, 5], [4, 5], [0, 1, 6, 7], [0, 1, 6, 7]]
+    rows = [jac.cols[jac.indptr[r]:jac.indptr[r + 1]].tolist() for r in range(8)]
+    assert rows == expect_rows
+    # with no blocks filled the Newton matrix is exactly the identity
+    assert np.array_equal(jac.newton_matrix(0.5).toarray(), np.eye(8))
+
+
 def test_grad_h_jacobian_with_omega_fixed_is_an_inexact_newton_matrix():
     """grad_h=True: the analytic blocks hold Omega_i fixed (it depends on every neighbour's
     position and on h_i), so they are not the exact derivative and Newton is inexact.

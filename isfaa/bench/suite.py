@@ -141,7 +141,14 @@ def _wd_accretion() -> None:
     bench_wd_accretion()
 
 
+def _newton_matrix() -> None:
+    from .newton_matrix import bench_newton_matrix
+
+    bench_newton_matrix()
+
+
 IMPLICIT["wd_equilibrium"] = _wd_equilibrium
+IMPLICIT["newton_matrix"] = _newton_matrix
 IMPLICIT["wd_accretion"] = _wd_accretion
 
 

@@ -14,7 +14,7 @@ from ..kernels.kernel import Kernel
 from ..particles.particle_set import ParticleSet
 from ..timing import Timers
 from .eos.base import EOS, EOSState
-from .pairs import gradient_factors
+from .pairs import gradient_factors, omega_derivatives
 
 
 @dataclass
@@ -48,6 +48,7 @@ class RateContext:
     eos_state: EOSState | None
     kernel: Kernel
     h_from_rho: bool = False  # h = eta (m/rho)^(1/d) follows the evolved density (Jacobian chain rule)
+    omega_derivs: tuple | None = None  # (dOmega/drho, dOmega/dr per pair) while a Jacobian is assembled
 
 
 @dataclass(frozen=True)
@@ -119,7 +120,15 @@ class Physics:
         return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel, self.evolves_density)
 
     def add_jacobian(self, ctx: RateContext, jac, dxdv: float, timers: Timers) -> None:
-        """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step)."""
+        """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step).
+        With grad-h on, the terms also get the derivatives of their own Omega_i
+        (``pairs.omega_derivatives``; the dependence of a_i on Omega_j through the
+        positions of j's other neighbours lies outside the first-ring pattern and is left out)."""
+        if self.grad_h and ctx.omega is not None:
+            p, k = ctx.particles, self.kernel
+            with timers.section("jacobian_omega"):
+                ctx.omega_derivs = omega_derivatives(p.pos, p.mass, p.rho, p.h, ctx.omega, ctx.offsets,
+                                                     ctx.indices, ctx.periods, k.kind, k.sigma, ctx.h_from_rho)
         for term in self.pair_terms + ((self.gravity,) if self.gravity is not None else ()):
             with timers.section(f"jacobian_{term.name}"):
                 term.add_jacobian(ctx, jac, dxdv)

@@ -124,3 +124,27 @@ class BlockJacobian:
         """D itself (for tests): I - (-1) D minus I."""
         m = self.newton_matrix(-1.0)
         return m - sp.identity(m.shape[0], format="csr")
+
+
+@nb.njit(cache=True, parallel=True)
+def add_omega_chain_rule(coef, dom_drho, dom_dr, offsets, dxdv, blocks, diag_slot, pair_slot):
+    """Blocks of the rates' dependence on their own particle's grad-h factor Omega_i:
+    d rate_i,k / d y += coef[i, k] dOmega_i/dy for y = rho_i and, through r = r0 + dxdv v,
+    the velocities of i and of its neighbours (``pairs.omega_derivatives``); coef[i, k] is
+    d rate_i,k / d Omega_i (rows k of every unknown)."""
+    n, nvar = coef.shape
+    dim = dom_dr.shape[1]
+    ir = dim + 1
+    for i in nb.prange(n):
+        di = diag_slot[i]
+        for k in range(nvar):
+            c = coef[i, k]
+            if c == 0.0:
+                continue
+            blocks[di, k, ir] += c * dom_drho[i]
+            for e in range(offsets[i], offsets[i + 1]):
+                sj = pair_slot[e]
+                for b in range(dim):
+                    t = c * dom_dr[e, b] * dxdv
+                    blocks[sj, k, b] += t
+                    blocks[di, k, b] -= t

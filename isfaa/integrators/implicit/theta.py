@@ -10,6 +10,11 @@ Newton starts from y_0, or (``NewtonOptions.predictor``) from the explicit Euler
 prediction y_0 + dt f(y_0): closer for dynamical flows (Sedov at K = 20: 4x faster,
 fewer cuts), farther for a star in equilibrium, where f(y_0) is mostly noise.
 
+A step whose solution outran the frozen list is solved again on a list rebuilt around that
+solution (twice the skin each time), starting from whichever of the old solution and the
+first start has the smaller residual there; the iterations of every pass are counted.
+Every residual starts the EOS's T inversion at the step's initial temperatures.
+
 Step control: dt = K dt_Courant (K = ``courant_multiple``); a step whose Newton solve
 fails is rejected and retried with dt/2; after a cut, dt grows back by ``dt_growth``
 per step.  Every step records iterations, final residual and whether dt was cut.
@@ -25,12 +30,14 @@ from ...particles.morton import sort_particles_morton
 from ...particles.particle_set import Domain, ParticleSet
 from ...physics.assembly import Physics
 from ...physics.density import smoothing_length
+from ...physics.eos.base import EOSRangeError
 from ...physics.jacobian import BlockJacobian
 from ...timing import Timers
-from ..state import ConvergenceFailure, previous_temperature, NumericalInstability, SimState, StepRecord, check_state, permute_rates
+from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates,
+                     previous_temperature)
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_linear_solver
-from .newton import NewtonOptions, newton_solve
+from .newton import NewtonOptions, newton_solve, scaled_norm
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
 
@@ -89,16 +96,17 @@ class ImplicitTheta:
         return state_courant_dt(state, self.control)
 
     # -- neighbour list and Jacobian pattern frozen over a step -----------------------
-    def _ensure_list(self, pos: np.ndarray, h: np.ndarray) -> None:
+    def _ensure_list(self, pos: np.ndarray, h: np.ndarray, skin: float | None = None) -> None:
         """Keep a list valid around the positions and smoothing lengths ``pos``, ``h``
         (the step's predicted end state), reusing the current one, and with it the
         Jacobian pattern and PARDISO's symbolic analysis, while half its skin is left."""
         periods = self.domain.box_lengths()
+        skin = self.skin if skin is None else skin
         nl = self._list
         if nl is not None and nl.remaining_skin(pos, h, periods) >= 0.5 * self.skin:
             return
         with self.timers.section("neighbours"):
-            self._list = build_neighbour_list(pos, h, periods, self.domain.lo, skin=self.skin, sort_rows=True)
+            self._list = build_neighbour_list(pos, h, periods, self.domain.lo, skin=skin, sort_rows=True)
         self._jac = BlockJacobian.from_pairs(self._list.offsets, self._list.indices, pos.shape[1] + 2)
         self.builds += 1
         rows = self._jac.shape[0]
@@ -161,8 +169,8 @@ class ImplicitTheta:
             h_guess = smoothing_length(p0.mass, rho_guess, self.eta, dim)
         start = None  # Newton's start: the prediction, then the last solution after a list rebuild
         spent = [0, 0]  # Newton and GMRES iterations of the passes before a list rebuild
-        for _ in range(3):
-            self._ensure_list(pos_guess, h_guess)
+        for rebuild in range(3):
+            self._ensure_list(pos_guess, h_guess, self.skin * 2.0**rebuild)
             nl, jac = self._list, self._jac
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
@@ -190,8 +198,11 @@ class ImplicitTheta:
 
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
+            first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
             if start is None:
-                start = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
+                start = first
+            elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
+                start = first  # the step outran its list by far: the old solution is the worse start
             result = newton_solve(lambda y: residual(y.reshape(y0.shape)),
                                   lambda y: jacobian(y.reshape(y0.shape)),
                                   start.ravel(), scale.ravel(), self.solver, self.newton,
@@ -209,9 +220,10 @@ class ImplicitTheta:
                 state.particles, state.rates = q, cache["rates"]
                 state.eos_state = cache["ctx"].eos_state
                 return result
-            # outran the frozen list: rebuild it around the solution and restart Newton there
-            # (pairs gained or lost sit at the kernel's edge, where W and grad W vanish, so
-            # the residual there is small: one or two iterations instead of a fresh solve)
+            # outran the frozen list: rebuild it around the solution, with twice the skin, and
+            # restart Newton there (pairs gained at the kernel's edge, where W and grad W vanish,
+            # change the residual little: mostly zero or one iteration instead of a fresh solve;
+            # a step that moved particles far beyond the skin gets a wider list each time)
             pos_guess, h_guess, start = q.pos, q.h, y
             spent = [result.iterations, result.linear_iterations]
             self._rebuilds_in_step += 1
@@ -238,6 +250,14 @@ class ImplicitTheta:
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
         return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
                            p0.ye, p0.abar)
+
+
+def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
+    """Scaled max-norm of the residual at y (inf where y is no valid state)."""
+    try:
+        return scaled_norm(residual(y), scale.ravel())
+    except (NumericalInstability, EOSRangeError):
+        return np.inf
 
 
 def _predictor(y0: np.ndarray, f0: np.ndarray, dt: float, dim: int) -> np.ndarray:

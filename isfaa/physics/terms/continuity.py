@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..jacobian import kernel_gradient_derivs
+from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
 from ..pairs import separation
 
 
@@ -49,12 +49,20 @@ class Continuity:
         p, k = ctx.particles, ctx.kernel
         continuity_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, ctx.offsets, ctx.indices, ctx.periods,
                             k.kind, k.sigma, dxdv, jac.blocks, jac.diag_slot, jac.pair_slot)
+        if ctx.omega_derivs is not None:  # drho_i/dt = S_i / Omega_i: d/dOmega_i = -(drho_i/dt) / Omega_i
+            drho = np.zeros(p.n)
+            continuity_rate(p.pos, p.vel, p.mass, ctx.grad_own, ctx.omega, ctx.offsets, ctx.indices, ctx.periods, drho)
+            coef = np.zeros((p.n, jac.nvar))
+            coef[:, p.dim + 1] = -drho / ctx.omega
+            add_omega_chain_rule(coef, *ctx.omega_derivs, ctx.offsets, dxdv, jac.blocks, jac.diag_slot,
+                                 jac.pair_slot)
 
 
 @nb.njit(cache=True, parallel=True)
 def continuity_jacobian(pos, vel, mass, rho, h, omega, offsets, indices, periods, kind, sigma,
                         dxdv, blocks, diag_slot, pair_slot):
-    """d(drho_i/dt)/d(v_i, v_j, rho_i) with Omega_i held fixed (dh/drho = -h/(d rho))."""
+    """d(drho_i/dt)/d(v_i, v_j, rho_i) at fixed Omega_i (dh/drho = -h/(d rho)); the Omega_i
+    part is added by ``add_omega_chain_rule`` when grad-h is on."""
     n, dim = pos.shape
     ir = dim + 1
     for i in nb.prange(n):

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..jacobian import kernel_gradient_derivs
+from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
+from ...kernels.shapes import shape_df_over_q, shape_dg
 from ..pairs import separation
 
 
@@ -58,6 +59,57 @@ class PressureForce:
         pressure_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, s.pressure, s.dp_drho, s.dp_du,
                           ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
                           jac.blocks, jac.diag_slot, jac.pair_slot)
+        if ctx.omega_derivs is not None:
+            coef = np.zeros((p.n, jac.nvar))
+            pressure_omega_terms(p.pos, p.vel, p.mass, p.rho, p.h, s.pressure, ctx.omega, ctx.grad_own, ctx.grad_nbr,
+                                 ctx.omega_derivs[0], ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
+                                 coef, jac.blocks, jac.diag_slot, jac.pair_slot)
+            add_omega_chain_rule(coef, *ctx.omega_derivs, ctx.offsets, dxdv, jac.blocks, jac.diag_slot,
+                                 jac.pair_slot)
+
+
+@nb.njit(cache=True, parallel=True)
+def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad_nbr, dom_drho, offsets, indices,
+                         periods, kind, sigma, dxdv, coef, blocks, diag_slot, pair_slot):
+    """The grad-h factors' part of the pressure Jacobian.  With A = P/(Omega rho^2):
+    coef[i] = d(dv_i/dt, du_i/dt)/dOmega_i = -(own-side acceleration, heating)/Omega_i (for
+    ``add_omega_chain_rule``); and, added here to blocks (i, i) and (i, j), a_i's dependence
+    on Omega_j, R_ij = d(dv_i/dt)/dOmega_j = m_j A_j/Omega_j G_j r_ij, through rho_j and
+    through the pair's own share of Omega_j, dOmega_j/dr_i = -dOmega_j/dr_j|pair
+    = -C_j m_i sigma h_j^-(d+2) F'(r/h_j) r_ij/r (``pairs.omega_derivatives``).  Omega_j's
+    dependence on j's other neighbours (second ring) is left out, so translations stay exact."""
+    n, dim = pos.shape
+    ir = dim + 1
+    for i in nb.prange(n):
+        dx = np.empty(dim)
+        a_own = np.zeros(dim)
+        work = 0.0
+        ai = pressure[i] / (omega[i] * rho[i] * rho[i])
+        di = diag_slot[i]
+        for e in range(offsets[i], offsets[i + 1]):
+            j = indices[e]
+            r = np.sqrt(separation(pos, i, j, periods, dx))
+            aj = pressure[j] / (omega[j] * rho[j] * rho[j])
+            rij = mass[j] * aj / omega[j] * grad_nbr[e]  # times dx[a]
+            sj = pair_slot[e]
+            hj = h[j]
+            qj = r / hj
+            g = shape_df_over_q(kind, dim, qj)
+            big_fp = (dim + 2) * qj * g + qj * qj * shape_dg(kind, dim, qj)
+            kj = -hj / (dim * rho[j]) * mass[i] * sigma / hj ** (dim + 2) * big_fp / r if r > 0 else 0.0
+            w = 0.0
+            for a in range(dim):
+                a_own[a] -= mass[j] * ai * grad_own[e] * dx[a]
+                w += (vel[i, a] - vel[j, a]) * dx[a]
+                blocks[sj, a, ir] += rij * dom_drho[j] * dx[a]
+                for b in range(dim):
+                    t = rij * dx[a] * kj * dx[b] * dxdv
+                    blocks[di, a, b] += t
+                    blocks[sj, a, b] -= t
+            work += mass[j] * grad_own[e] * w
+        for a in range(dim):
+            coef[i, a] = -a_own[a] / omega[i]
+        coef[i, dim] = -ai * work / omega[i]
 
 
 @nb.njit(cache=True, parallel=True)

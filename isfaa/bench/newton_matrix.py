@@ -1,0 +1,171 @@
+"""How good is the analytic Newton matrix of a white-dwarf step, and how hard is the solve?
+
+For a relaxed white dwarf and a step dt = K dt_Courant of the implicit theta-method, the
+Newton system is F(y) = 0 with the exact Jacobian J = dF/dy (probed by central finite
+differences of the full residual, far-field tree gravity included) and the analytic,
+first-ring matrix A that preconditions GMRES (``ImplicitTheta``: hydro terms, Omega
+derivatives, near-field gravity).  Per K this measures
+
+* the relative error |A v - J v| / |J v| for random velocities, the homologous radial
+  velocity field v = r / R, random u and random rho perturbations (scaled unknowns);
+* GMRES iterations on the FD operator J to relative residuals 1e-1 and 1e-3 (restart 200),
+  preconditioned by block-Jacobi and by PARDISO's factorisation of A: what one Newton
+  iteration costs at that K;
+* with ISFAA_NM_EIG=1 (dense, N <= ~1500): the eigenvalue of smallest modulus and the most
+  negative real eigenvalue of J and of A.  A negative real eigenvalue of I - theta dt D
+  means a linearly growing mode with theta dt sigma > 1: the step straddles an instability.
+
+  isfaa bench newton_matrix                  # N = 1000, K = 10, 100
+  ISFAA_NM_N=2000 ISFAA_NM_K=10,50 ISFAA_NM_KERNEL=wendland_c2 ISFAA_NM_EIG=1 isfaa bench newton_matrix
+
+Writes ``bench/results/newton_matrix.csv``.
+"""
+from __future__ import annotations
+
+import csv
+import os
+from pathlib import Path
+
+import numpy as np
+import scipy.sparse.linalg as spla
+
+RESULTS = Path("bench/results")
+COLUMNS = ("n", "kernel", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
+           "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
+           "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
+GMRES_RESTART = 200
+
+
+def _step_system(integ, state, dt):
+    """Residual of the step of length dt from ``state`` (frozen list around y0), its analytic
+    Newton matrix at y0, y0 and the residual scales: what ``ImplicitTheta._attempt`` builds."""
+    from ..integrators.implicit import theta as th
+
+    p0, f0 = state.particles, state.rates
+    integ._ensure_list(p0.pos, p0.h)
+    nl, jac = integ._list, integ._jac
+    y0 = th._pack(p0)
+    explicit_part = y0 + dt * (1.0 - integ.theta) * th._pack_rates(f0)
+    drift0 = p0.pos + dt * (1.0 - integ.theta) * p0.vel
+    t_guess = state.eos_state.temperature
+
+    def residual(y):
+        q = integ._trial(p0, drift0, y.reshape(y0.shape), dt * integ.theta)
+        rates, ctx = integ._evaluate(q, nl, t_guess)
+        return (y.reshape(y0.shape) - explicit_part - dt * integ.theta * th._pack_rates(rates)).ravel(), ctx
+
+    f, ctx = residual(y0.ravel())
+    jac.zero()
+    integ.physics.add_jacobian(ctx, jac, dt * integ.theta, integ.timers)
+    scale = th._scales(p0, state.eos_state, f0, dt).ravel()
+    return residual, f, jac.newton_matrix(dt * integ.theta), jac, y0.ravel(), scale
+
+
+def _fd_matvec(residual, f0, y, scale):
+    """v -> J v in scaled unknowns, as GMRES sees it in ``newton._krylov_step``."""
+    f_scaled = f0 / scale
+    y_norm = np.linalg.norm(y / scale)
+
+    def matvec(v):
+        vn = np.linalg.norm(v)
+        if vn == 0.0:
+            return np.zeros_like(v)
+        eps = np.sqrt(np.finfo(float).eps) * (1.0 + y_norm) / vn
+        return (residual(y + eps * v * scale)[0] / scale - f_scaled) / eps
+
+    return matvec
+
+
+def _probe_errors(residual, a, y, scale, p, rng) -> dict:
+    n, nvar = p.n, p.dim + 2
+    r = p.pos - np.average(p.pos, axis=0, weights=p.mass)
+    modes = {}
+    v = np.zeros((n, nvar)); v[:, :3] = rng.normal(size=(n, 3)); modes["err_random_v"] = v  # noqa: E702
+    v = np.zeros((n, nvar)); v[:, :3] = r / np.max(np.linalg.norm(r, axis=1)); modes["err_radial_v"] = v  # noqa: E702
+    v = np.zeros((n, nvar)); v[:, 3] = rng.normal(size=n); modes["err_random_u"] = v  # noqa: E702
+    v = np.zeros((n, nvar)); v[:, 4] = rng.normal(size=n); modes["err_random_rho"] = v  # noqa: E702
+    out = {}
+    for name, v in modes.items():
+        step = 1e-7 * v.ravel() * scale
+        jv = (residual(y + step)[0] - residual(y - step)[0]) / 2e-7 / scale
+        av = (a @ (v.ravel() * scale)) / scale
+        out[name] = float(np.linalg.norm(av - jv) / np.linalg.norm(jv))
+    return out
+
+
+def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
+    hist = []
+    spla.gmres(spla.LinearOperator((size, size), matvec=matvec), rhs, M=precond, rtol=1e-3,
+               restart=GMRES_RESTART, maxiter=1, callback=hist.append, callback_type="pr_norm")
+    h = np.array(hist)
+
+    def first(t):
+        return float(np.argmax(h < t) + 1) if np.any(h < t) else float("nan")  # nan: not reached
+    return first(1e-1), first(1e-3)
+
+
+def _eigen(residual, a, y, scale) -> dict:
+    import scipy.linalg as sla
+
+    size = y.size
+    exact = np.empty((size, size))
+    for k in range(size):
+        e = np.zeros(size)
+        e[k] = 1e-7 * scale[k]
+        exact[:, k] = (residual(y + e)[0] - residual(y - e)[0]) / (2e-7 * scale[k])
+    out = {}
+    for name, m in (("exact", exact), ("analytic", a.toarray())):
+        w = sla.eigvals(m * scale[None, :] / scale[:, None])
+        out[f"min_abs_eig_{name}"] = float(np.min(np.abs(w)))
+        out[f"min_real_eig_{name}"] = float(np.min(w.real[np.abs(w.imag) < 1e-9]))
+    return out
+
+
+def bench_newton_matrix() -> None:
+    from ..integrators import SimState
+    from ..integrators.implicit.linear import BlockJacobiPreconditioner, PardisoSolver
+    from ..run.runner import make_integrator, plan_run
+    from ..timing import Timers
+
+    n = int(float(os.environ.get("ISFAA_NM_N", "1000")))
+    ks = [float(k) for k in os.environ.get("ISFAA_NM_K", "10,100").split(",") if k]
+    sets = {"n": n, "integrator": "implicit", "solver": "newton-krylov"}
+    if os.environ.get("ISFAA_NM_KERNEL"):
+        sets["kernel"] = os.environ["ISFAA_NM_KERNEL"]
+    eig = os.environ.get("ISFAA_NM_EIG", "") == "1"
+    rows = []
+    for k in ks:
+        job = plan_run("white_dwarf", [{**sets, "courant_multiple": k}], RESULTS / "newton_matrix_run", force=True)
+        setup = job.scene.build(job.values)
+        integ = make_integrator(setup, job.values)
+        state = SimState(setup.particles)
+        integ.start(state)
+        switch = setup.physics.viscosity_switch
+        if switch is not None:
+            switch.initialise(state.particles, state.rates)
+        dt = k * integ.courant_dt(state)[0]
+        residual, f, a, jac, y, scale = _step_system(integ, state, dt)
+        row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}
+        row.update(_probe_errors(residual, a, y, scale, state.particles, np.random.default_rng(1)))
+        matvec = _fd_matvec(residual, f, y, scale)
+        for label, solver in (("bj", BlockJacobiPreconditioner(Timers(), a.shape[0] // n)),
+                              ("pardiso", PardisoSolver(Timers()))):
+            solver.factorize(a, jac)
+            m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
+            row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
+        if eig:
+            row.update(_eigen(residual, a, y, scale))
+        rows.append(row)
+        print(f"newton matrix n={n} {row['kernel']} K={k:g} (dt {dt:.3g} s): |A v - J v|/|J v| random v "
+              f"{row['err_random_v']:.2e}, radial v {row['err_radial_v']:.2e}, random u {row['err_random_u']:.1e}, "
+              f"random rho {row['err_random_rho']:.1e}; GMRES to 1e-1/1e-3: block-Jacobi "
+              f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
+              f"{row['gmres_pardiso_1e-3']:g} (nan: not within {GMRES_RESTART})"
+              + (f"; min |eig| exact {row['min_abs_eig_exact']:.3g} (min real {row['min_real_eig_exact']:.3g}), "
+                 f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"
+                 if eig else ""), flush=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    with open(RESULTS / "newton_matrix.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
