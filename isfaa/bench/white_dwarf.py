@@ -10,6 +10,7 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
   ISFAA_WD_N=2000 ISFAA_WD_K=1,10 ISFAA_WD_SOLVER=direct isfaa bench wd_equilibrium
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
+  ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
 Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
 factorisation or block inverse kept across steps while it still contracts).
 """
@@ -49,20 +50,34 @@ def _implicit_settings() -> dict:
     return sets
 
 
-def _run(label: str, sets: dict) -> dict:
-    from ..run.runner import plan_run, run_simulation
-
-    out = RESULTS / "wd" / label
-    job = plan_run("white_dwarf", [sets], out, force=True)
-    rec = run_simulation(job, force=True, quiet=True)
-    row = {"label": label, "integrator": sets.get("integrator", "explicit"), "K": sets.get("courant_multiple", ""),
+def _row(label: str, rec) -> dict:
+    """The CSV row of a run record: its settings, status, summary and the tolerance verdict."""
+    implicit = rec.parameters.get("integrator") == "implicit"
+    row = {"label": label, "integrator": rec.parameters.get("integrator", "explicit"),
+           "K": rec.parameters.get("courant_multiple", "") if implicit else "",
            "status": rec.meta["status"], "reason": rec.meta["status_reason"], **rec.summary}
     row["holds_tolerances"] = all(np.isfinite(row.get(k, np.nan)) and row.get(k, np.inf) <= tol
                                   for k, tol in TOLERANCES.items())
     return row
 
 
+def _run(label: str, sets: dict) -> dict:
+    from ..run.runfile import read_run
+    from ..run.runner import plan_run, run_simulation
+
+    out = RESULTS / "wd" / label
+    if os.environ.get("ISFAA_WD_COLLECT") == "1":  # tabulate a run made earlier (e.g. in parallel)
+        rec = read_run(out)
+        if rec.parameters.get("n") != sets["n"] or rec.meta["status"] != "finished":
+            raise RuntimeError(f"{out} is not a finished run with n = {sets['n']}")
+        return _row(label, rec)
+    job = plan_run("white_dwarf", [sets], out, force=True)
+    return _row(label, run_simulation(job, force=True, quiet=True))
+
+
 def bench_wd_equilibrium() -> None:
+    """ISFAA_WD_COLLECT=1: no runs, tabulate and plot the finished runs already in
+    bench/results/wd/<label>/ (e.g. each run made by its own ``isfaa run`` on its own core)."""
     base, ks = _settings()
     runs = [("explicit", dict(base))]
     runs += [(f"implicit_K{k:g}", {**base, "integrator": "implicit", "courant_multiple": k, **_implicit_settings()})

@@ -14,8 +14,8 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
 from ...kernels.shapes import shape_df_over_q, shape_dg
+from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
 from ..pairs import separation
 
 
