@@ -104,3 +104,47 @@ def test_bad_switch_options_exit_2_nothing_written(tmp_path, capsys, sets):
     err = capsys.readouterr().err
     assert err.startswith("isfaa: error:") and ("'alpha_switch'" in err or "'alpha_min'" in err)
     assert not out.exists()
+
+
+def test_implicit_step_computes_div_v_once_at_the_solution(monkeypatch):
+    # Newton's trial states do not need div v / curl v (the switch is held fixed within the
+    # step); only the step's final rates, which the switch reads, carry them.  Small periodic
+    # 2D box with converging and shearing random velocities, Sedov-like sound speed.
+    import isfaa.physics.terms.viscosity as visc
+    from isfaa.integrators import SimState, TimestepControl
+    from isfaa.integrators.implicit import ImplicitTheta, NewtonOptions
+    from isfaa.kernels import get_kernel
+    from isfaa.particles.particle_set import Domain
+    from isfaa.physics.assembly import Physics
+    from isfaa.physics.density import consistent_density
+    from isfaa.physics.eos import IdealGas
+    from isfaa.physics.terms import ArtificialViscosity, Continuity, PressureForce
+
+    rng = np.random.default_rng(4)
+    domain = Domain.periodic_box(2, -0.5, 0.5)
+    axis = -0.5 + (np.arange(10) + 0.5) / 10
+    pos = np.stack([g.ravel() for g in np.meshgrid(axis, axis, indexing="ij")], 1)
+    n = len(pos)
+    kernel = get_kernel("cubic_spline", 2)
+    mass = np.full(n, 1.0 / n)
+    rho, h = consistent_density(pos, mass, np.full(n, 0.12), kernel, 1.2, domain.box_lengths(), domain.lo)
+    p = ParticleSet(pos, 0.05 * rng.standard_normal((n, 2)), mass, np.ones(n), rho, h)
+    switch = CullenDehnenSwitch(1.0, 0.1)
+    physics = Physics(kernel, domain.box_lengths(), IdealGas(5 / 3),
+                      (Continuity(), PressureForce(), ArtificialViscosity(1.0, 2.0, 0.01, alpha_switch=switch)))
+    integ = ImplicitTheta(physics, domain, TimestepControl(), 1.2, courant_multiple=5.0,
+                          newton=NewtonOptions(solver="newton-krylov", predictor=False))
+    state = SimState(p)
+    integ.start(state)
+    switch.initialise(state.particles, state.rates)
+    calls = []
+    real = visc.velocity_div_curl
+    monkeypatch.setattr(visc, "velocity_div_curl", lambda *a: calls.append(1) or real(*a))
+    rec = integ.step(state, 1.0)
+    assert rec.extra["linear_iterations"] > 0  # many residual evaluations happened (GMRES, line search)
+    assert len(calls) == 1 + rec.extra["list_rebuilds"]  # ... but div v only at the solution
+    q = state.particles
+    ref_div, ref_curl = real(q.pos, q.vel, q.mass, q.rho, physics.context(q, integ._list, integ.timers).grad_own,
+                             integ._list.offsets, integ._list.indices, domain.box_lengths())
+    np.testing.assert_allclose(state.rates.div_v, ref_div, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(state.rates.curl_v, ref_curl, rtol=1e-12, atol=1e-14)

@@ -49,6 +49,7 @@ class RateContext:
     kernel: Kernel
     h_from_rho: bool = False  # h = eta (m/rho)^(1/d) follows the evolved density (Jacobian chain rule)
     omega_derivs: tuple | None = None  # (dOmega/drho, dOmega/dr per pair) while a Jacobian is assembled
+    record_switch: bool = True  # rates carry div v, curl v for a viscosity switch (see ``evaluate``)
 
 
 @dataclass(frozen=True)
@@ -105,7 +106,8 @@ class Physics:
             kw["t_guess"] = t_guess[idx]
         return self.eos.state(p.rho[idx], p.u[idx], **kw)
 
-    def context(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None) -> RateContext:
+    def context(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None,
+                record_switch: bool = True) -> RateContext:
         """EOS state, kernel-gradient factors and pair list at the state ``p``."""
         state, grads = None, (None, None, None)
         if self.pair_terms and self.eos is not None:
@@ -117,7 +119,8 @@ class Physics:
                                          self.periods, self.kernel.kind, self.kernel.sigma, self.grad_h)
         offsets = None if neighbours is None else neighbours.offsets
         indices = None if neighbours is None else neighbours.indices
-        return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel, self.evolves_density)
+        return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel, self.evolves_density,
+                           record_switch=record_switch)
 
     def add_jacobian(self, ctx: RateContext, jac, dxdv: float, timers: Timers) -> None:
         """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step).
@@ -133,12 +136,15 @@ class Physics:
             with timers.section(f"jacobian_{term.name}"):
                 term.add_jacobian(ctx, jac, dxdv)
 
-    def evaluate(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None) -> tuple[Rates, RateContext]:
+    def evaluate(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None,
+                 record_switch: bool = True) -> tuple[Rates, RateContext]:
         """All enabled terms at the state ``p``, and the context they read (reusable for
         the Jacobian at the same state).  ``neighbours`` may be None without pair terms;
-        ``t_guess``: see ``eos_state``."""
+        ``t_guess``: see ``eos_state``; ``record_switch=False`` skips div v and curl v for a
+        viscosity switch (one pass over the pairs), which only the step's final rates need
+        (Newton's trial states do not)."""
         rates = Rates.zeros(p.n, p.dim)
-        ctx = self.context(p, neighbours if self.pair_terms else None, timers, t_guess)
+        ctx = self.context(p, neighbours if self.pair_terms else None, timers, t_guess, record_switch)
         for term in self.pair_terms:
             with timers.section(term.name):
                 term.add(ctx, rates)

@@ -76,8 +76,8 @@ class ImplicitTheta:
         return self.builds
 
     # -- rates at a state -------------------------------------------------------
-    def _evaluate(self, p: ParticleSet, nl: NeighbourList, t_guess=None):
-        return self.physics.evaluate(p, nl, self.timers, t_guess)
+    def _evaluate(self, p: ParticleSet, nl: NeighbourList, t_guess=None, record_switch: bool = True):
+        return self.physics.evaluate(p, nl, self.timers, t_guess, record_switch)
 
     def start(self, state: SimState) -> None:
         sort_particles_morton(state.particles)
@@ -183,9 +183,9 @@ class ImplicitTheta:
                 check_state(q, state.time + dt)
                 return q
 
-            def residual(y):
+            def residual(y, final=False):
                 q = trial_state(y)
-                rates, ctx = self._evaluate(q, nl, t_guess)
+                rates, ctx = self._evaluate(q, nl, t_guess, record_switch=final)
                 cache["y"], cache["q"], cache["rates"], cache["ctx"] = y, q, rates, ctx
                 return (y - explicit_part - dt * theta * _pack_rates(rates)).ravel()
 
@@ -214,7 +214,7 @@ class ImplicitTheta:
             if not result.converged:
                 return result
             y = result.y.reshape(y0.shape)
-            residual(y)  # state, rates and context at the solution
+            residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
             q = cache["q"]
             if nl.still_valid(q.pos, q.h, self.domain.box_lengths()):
                 state.particles, state.rates = q, cache["rates"]

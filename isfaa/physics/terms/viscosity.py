@@ -107,7 +107,8 @@ class ArtificialViscosity:
         """Per-particle multiplier of Pi: Balsara f_i times alpha_i / alpha."""
         p = ctx.particles
         factor = np.ones(p.n)
-        record = rates is not None and self.alpha_switch is not None  # the switch reads them after the step
+        # the switch reads them after the step, from the step's final rates only
+        record = rates is not None and self.alpha_switch is not None and ctx.record_switch
         if self.balsara or record:
             div_v, curl_v = velocity_div_curl(p.pos, p.vel, p.mass, p.rho, ctx.grad_own,
                                               ctx.offsets, ctx.indices, ctx.periods)
