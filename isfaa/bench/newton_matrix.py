@@ -18,7 +18,7 @@ derivatives, near-field gravity).  Per K this measures
   isfaa bench newton_matrix                  # N = 1000, K = 10, 100
   ISFAA_NM_N=2000 ISFAA_NM_K=10,50 ISFAA_NM_KERNEL=wendland_c2 ISFAA_NM_EIG=1 isfaa bench newton_matrix
 
-Writes ``bench/results/newton_matrix.csv``.
+Writes ``bench/results/newton_matrix.csv`` (``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL).
 """
 from __future__ import annotations
 
@@ -165,7 +165,8 @@ def bench_newton_matrix() -> None:
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"
                  if eig else ""), flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "newton_matrix.csv", "w", newline="") as fh:
+    name = f"newton_matrix_{os.environ['ISFAA_NM_KERNEL']}.csv" if os.environ.get("ISFAA_NM_KERNEL") else "newton_matrix.csv"
+    with open(RESULTS / name, "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
         w.writeheader()
         w.writerows(rows)
