@@ -37,43 +37,21 @@ GMRES_RESTART = 200
 
 
 def _step_system(integ, state, dt):
-    """Residual of the step of length dt from ``state`` (frozen list around y0), its analytic
-    Newton matrix at y0, y0 and the residual scales: what ``ImplicitTheta._attempt`` builds."""
+    """The step's residual over a list frozen around y0 (``StepResidual``, what
+    ``ImplicitTheta._attempt`` solves), F(y0), the analytic Newton matrix at y0, its
+    pattern owner, y0 and the residual scales."""
     from ..integrators.implicit import theta as th
 
-    p0, f0 = state.particles, state.rates
+    p0 = state.particles
     integ._ensure_list(p0.pos, p0.h)
-    nl, jac = integ._list, integ._jac
-    y0 = th._pack(p0)
-    explicit_part = y0 + dt * (1.0 - integ.theta) * th._pack_rates(f0)
-    drift0 = p0.pos + dt * (1.0 - integ.theta) * p0.vel
-    t_guess = state.eos_state.temperature
-
-    def residual(y):
-        q = integ._trial(p0, drift0, y.reshape(y0.shape), dt * integ.theta)
-        rates, ctx = integ._evaluate(q, nl, t_guess)
-        return (y.reshape(y0.shape) - explicit_part - dt * integ.theta * th._pack_rates(rates)).ravel(), ctx
-
-    f, ctx = residual(y0.ravel())
+    residual = th.StepResidual(integ, state, dt, integ._list)
+    y0 = th._pack(p0).ravel()
+    f = residual(y0)
+    jac = integ._jac
     jac.zero()
-    integ.physics.add_jacobian(ctx, jac, dt * integ.theta, integ.timers)
-    scale = th._scales(p0, state.eos_state, f0, dt).ravel()
-    return residual, f, jac.newton_matrix(dt * integ.theta), jac, y0.ravel(), scale
-
-
-def _fd_matvec(residual, f0, y, scale):
-    """v -> J v in scaled unknowns, as GMRES sees it in ``newton._krylov_step``."""
-    f_scaled = f0 / scale
-    y_norm = np.linalg.norm(y / scale)
-
-    def matvec(v):
-        vn = np.linalg.norm(v)
-        if vn == 0.0:
-            return np.zeros_like(v)
-        eps = np.sqrt(np.finfo(float).eps) * (1.0 + y_norm) / vn
-        return (residual(y + eps * v * scale)[0] / scale - f_scaled) / eps
-
-    return matvec
+    integ.physics.add_jacobian(residual.ctx, jac, dt * integ.theta, integ.timers)
+    scale = th._scales(p0, state.eos_state, state.rates, dt).ravel()
+    return residual, f, jac.newton_matrix(dt * integ.theta), jac, y0, scale
 
 
 def _probe_errors(residual, a, y, scale, p, rng) -> dict:
@@ -87,7 +65,7 @@ def _probe_errors(residual, a, y, scale, p, rng) -> dict:
     out = {}
     for name, v in modes.items():
         step = 1e-7 * v.ravel() * scale
-        jv = (residual(y + step)[0] - residual(y - step)[0]) / 2e-7 / scale
+        jv = (residual(y + step) - residual(y - step)) / 2e-7 / scale
         av = (a @ (v.ravel() * scale)) / scale
         out[name] = float(np.linalg.norm(av - jv) / np.linalg.norm(jv))
     return out
@@ -112,7 +90,7 @@ def _eigen(residual, a, y, scale) -> dict:
     for k in range(size):
         e = np.zeros(size)
         e[k] = 1e-7 * scale[k]
-        exact[:, k] = (residual(y + e)[0] - residual(y - e)[0]) / (2e-7 * scale[k])
+        exact[:, k] = (residual(y + e) - residual(y - e)) / (2e-7 * scale[k])
     out = {}
     for name, m in (("exact", exact), ("analytic", a.toarray())):
         w = sla.eigvals(m * scale[None, :] / scale[:, None])
@@ -124,6 +102,7 @@ def _eigen(residual, a, y, scale) -> dict:
 def bench_newton_matrix() -> None:
     from ..integrators import SimState
     from ..integrators.implicit.linear import BlockJacobiPreconditioner, PardisoSolver
+    from ..integrators.implicit.newton import fd_matvec
     from ..run.runner import make_integrator, plan_run
     from ..timing import Timers
 
@@ -147,7 +126,7 @@ def bench_newton_matrix() -> None:
         residual, f, a, jac, y, scale = _step_system(integ, state, dt)
         row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}
         row.update(_probe_errors(residual, a, y, scale, state.particles, np.random.default_rng(1)))
-        matvec = _fd_matvec(residual, f, y, scale)
+        matvec = fd_matvec(residual, y, f, scale)
         for label, solver in (("bj", BlockJacobiPreconditioner(Timers(), a.shape[0] // n)),
                               ("pardiso", PardisoSolver(Timers()))):
             solver.factorize(a, jac)

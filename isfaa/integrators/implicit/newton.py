@@ -128,9 +128,9 @@ def _linear_step(residual, y, f, scale, solver, opts):
     return solver.solve(-f), 0
 
 
-def _krylov_step(residual, y, f, scale, solver, opts):
-    """GMRES on the finite-difference J v, preconditioned by the sparse factorisation."""
-    n = y.size
+def fd_matvec(residual, y, f, scale):
+    """v -> J v in scaled unknowns, J v ~ [F(y + eps v) - F(y)] / eps with F = residual(y)
+    = f, eps = sqrt(machine eps) (1 + |y / scale|) / |v| (Knoll & Keyes 2004, eq. 11)."""
     f_scaled = f / scale
     base = np.sqrt(np.finfo(float).eps)
     y_scaled_norm = np.linalg.norm(y / scale)
@@ -142,7 +142,14 @@ def _krylov_step(residual, y, f, scale, solver, opts):
         eps = base * (1.0 + y_scaled_norm) / vn
         return (residual(y + eps * v * scale) / scale - f_scaled) / eps
 
-    a = spla.LinearOperator((n, n), matvec=matvec)
+    return matvec
+
+
+def _krylov_step(residual, y, f, scale, solver, opts):
+    """GMRES on the finite-difference J v, preconditioned by the sparse factorisation."""
+    n = y.size
+    f_scaled = f / scale
+    a = spla.LinearOperator((n, n), matvec=fd_matvec(residual, y, f, scale))
     m = spla.LinearOperator((n, n), matvec=lambda r: solver.solve(r * scale) / scale)
     count = [0]
     z, info = spla.gmres(a, -f_scaled, M=m, rtol=opts.krylov_tol, restart=opts.krylov_maxiter,

@@ -160,7 +160,6 @@ class ImplicitTheta:
         """One Newton solve of the step of length dt; on success update ``state``."""
         p0, f0 = state.particles, state.rates
         dim, theta = p0.dim, self.theta
-        t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
         pos_guess = p0.pos + dt * p0.vel + 0.5 * dt * dt * f0.acc  # explicit prediction of the end state
         self.domain.wrap(pos_guess)
         h_guess = p0.h
@@ -174,26 +173,13 @@ class ImplicitTheta:
             nl, jac = self._list, self._jac
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
-            explicit_part = y0 + dt * (1.0 - theta) * f0v
-            drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
-            cache = {}
-
-            def trial_state(y):
-                q = self._trial(p0, drift0, y, dt * theta)
-                check_state(q, state.time + dt)
-                return q
-
-            def residual(y, final=False):
-                q = trial_state(y)
-                rates, ctx = self._evaluate(q, nl, t_guess, record_switch=final)
-                cache["y"], cache["q"], cache["rates"], cache["ctx"] = y, q, rates, ctx
-                return (y - explicit_part - dt * theta * _pack_rates(rates)).ravel()
+            residual = StepResidual(self, state, dt, nl)
 
             def jacobian(y):
-                if cache.get("y") is not y:
-                    residual(y)
+                if residual.y is None or not np.array_equal(residual.y, y):
+                    residual(y)  # only where the last residual was not at y (line search accepts its last try)
                 jac.zero()
-                self.physics.add_jacobian(cache["ctx"], jac, dt * theta, self.timers)
+                self.physics.add_jacobian(residual.ctx, jac, dt * theta, self.timers)
                 return jac.newton_matrix(dt * theta), jac
 
             scale = _scales(p0, state.eos_state, f0, dt)
@@ -203,8 +189,7 @@ class ImplicitTheta:
                 start = first
             elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
                 start = first  # the step outran its list by far: the old solution is the worse start
-            result = newton_solve(lambda y: residual(y.reshape(y0.shape)),
-                                  lambda y: jacobian(y.reshape(y0.shape)),
+            result = newton_solve(residual, lambda y: jacobian(y.reshape(y0.shape)),
                                   start.ravel(), scale.ravel(), self.solver, self.newton,
                                   factored=self._reusable_factor(jac, dt))
             if self.solver.factorizations != factorizations:
@@ -215,10 +200,10 @@ class ImplicitTheta:
                 return result
             y = result.y.reshape(y0.shape)
             residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
-            q = cache["q"]
+            q = residual.q
             if nl.still_valid(q.pos, q.h, self.domain.box_lengths()):
-                state.particles, state.rates = q, cache["rates"]
-                state.eos_state = cache["ctx"].eos_state
+                state.particles, state.rates = q, residual.rates
+                state.eos_state = residual.ctx.eos_state
                 return result
             # outran the frozen list: rebuild it around the solution, with twice the skin, and
             # restart Newton there (pairs gained at the kernel's edge, where W and grad W vanish,
@@ -250,6 +235,31 @@ class ImplicitTheta:
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
         return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
                            p0.ye, p0.abar)
+
+
+class StepResidual:
+    """F(y) = y - y0 - dt [(1 - theta) f(x0) + theta f(x)] of the step of length dt from
+    ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
+    evaluation's unknowns ``y``, trial state ``q``, ``rates`` and context ``ctx`` (what the
+    Jacobian and the step's end read).  ``final=True`` also records a viscosity switch's
+    div v (only the solution needs it)."""
+
+    def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList) -> None:
+        p0, f0, theta = state.particles, state.rates, integ.theta
+        self.integ, self.p0, self.nl = integ, p0, nl
+        self.theta_dt, self.t_end = dt * theta, state.time + dt
+        self.t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
+        self.explicit_part = _pack(p0) + dt * (1.0 - theta) * _pack_rates(f0)
+        self.drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
+        self.y = self.q = self.rates = self.ctx = None
+
+    def __call__(self, y: np.ndarray, final: bool = False) -> np.ndarray:
+        y = y.reshape(self.explicit_part.shape)
+        q = self.integ._trial(self.p0, self.drift0, y, self.theta_dt)
+        check_state(q, self.t_end)
+        rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final)
+        self.y, self.q, self.rates, self.ctx = y, q, rates, ctx
+        return (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
 
 
 def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
