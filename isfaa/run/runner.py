@@ -79,8 +79,10 @@ def make_integrator(setup: SceneSetup, values: dict):
                               alpha=values["alpha"], beta=values["beta"])
     if values["integrator"] == "implicit":
         newton = _newton_options(values)
-        return ImplicitTheta(setup.physics, setup.domain, control, values["eta"], values["courant_multiple"],
-                             values["theta"], newton, values["skin"], values["sort_every"], values["dt_growth"])
+        return ImplicitTheta(setup.physics, setup.domain, control, eta=values["eta"],
+                             courant_multiple=values["courant_multiple"], theta=values["theta"], newton=newton,
+                             skin=values["skin"], sort_every=values["sort_every"], dt_growth=values["dt_growth"],
+                             cut_hold=values["cut_hold"])
     manager = NeighbourManager(setup.domain, values["skin"], values["sort_every"])
     return ExplicitKDK(setup.physics, setup.domain, control, values["eta"], manager)
 

@@ -9,7 +9,11 @@ of GMRES on the exact Jacobian-vector product
 (Jacobian-free Newton-Krylov), preconditioned either by that factorisation or, far
 cheaper at large N, by the inverses of the per-particle diagonal blocks (block Jacobi:
 no fill, O(N); enough while a step spans a few kernel radii of signal travel, K ~ 10).
-All norms are of the scaled residual F / scale.
+All norms are of the scaled residual F / scale.  An attempt whose GMRES runs out of
+iterations in ``krylov_exhausted_limit`` consecutive Newton iterations is given up at once:
+with a forcing term that large, inexact Newton converges at best linearly (Eisenstat &
+Walker 1996, SISC 17, 16) and would spend all ``max_iter`` iterations to be rejected anyway
+(measured: 12 x 200 GMRES iterations per rejected K = 100 white-dwarf step at N = 1000).
 """
 from __future__ import annotations
 
@@ -33,6 +37,8 @@ class NewtonOptions:
     line_search: bool = True
     krylov_tol: float = 1e-3   # GMRES relative tolerance (inexact Newton forcing term)
     krylov_maxiter: int = 60
+    krylov_exhausted_limit: int = 2  # reject the attempt after this many consecutive GMRES solves that
+                                     # used all krylov_maxiter iterations without reaching krylov_tol
     preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" (newton-krylov only)
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
 
@@ -86,20 +92,35 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     norm = scaled_norm(f, scale)
     res = NewtonResult(y, False, 0, [norm])
     fresh = False
+    exhausted = 0  # consecutive Newton iterations whose GMRES used every allowed iteration
+    own_factors = False  # the preconditioner was factorised within this solve
     for it in range(1, opts.max_iter + 1):
         if norm < opts.tol:
             res.converged = True
             break
         if not factored or opts.reuse == "iteration":
             solver.factorize(*jacobian(y))
-            factored = fresh = True
+            factored = fresh = own_factors = True
         dy, k = _linear_step(residual, y, f, scale, solver, opts)
         res.linear_iterations += k
+        if opts.solver == "newton-krylov" and k >= opts.krylov_maxiter:
+            if own_factors:
+                exhausted += 1
+            else:
+                factored = False  # an older step's preconditioner: refresh it before giving up
+        else:
+            exhausted = 0
+        if exhausted >= opts.krylov_exhausted_limit:
+            res.iterations = it
+            res.reason = (f"GMRES did not reach krylov_tol {opts.krylov_tol:g} within krylov_maxiter "
+                          f"{opts.krylov_maxiter} in {exhausted} consecutive Newton iterations")
+            break
         found = _line_search(residual, y, dy, norm, scale, opts.line_search)
         if (found is None or found[2] > norm) and not fresh:
             solver.factorize(*jacobian(y))  # stale factorisation gave no descent: refresh, retry
-            fresh = True
+            fresh = own_factors = True
             dy, k = _linear_step(residual, y, f, scale, solver, opts)
+            res.linear_iterations += k
             found = _line_search(residual, y, dy, norm, scale, opts.line_search)
         if found is None:
             res.reason = "line search found no valid state"

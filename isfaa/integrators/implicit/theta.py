@@ -16,8 +16,9 @@ first start has the smaller residual there; the iterations of every pass are cou
 Every residual starts the EOS's T inversion at the step's initial temperatures.
 
 Step control: dt = K dt_Courant (K = ``courant_multiple``); a step whose Newton solve
-fails is rejected and retried with dt/2; after a cut, dt grows back by ``dt_growth``
-per step.  Every step records iterations, final residual and whether dt was cut.
+fails is rejected and retried with dt/2; after a cut, dt is held for ``cut_hold`` steps,
+then grows back by ``dt_growth`` per step, and a failed regrowth doubles the next hold
+(:class:`CutCeiling`).  Every step records iterations, final residual and whether dt was cut.
 """
 from __future__ import annotations
 
@@ -38,6 +39,7 @@ from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRec
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve, scaled_norm
+from .step_control import CutCeiling
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
 
@@ -54,6 +56,7 @@ class ImplicitTheta:
     skin: float = 0.1
     sort_every: int = 20
     dt_growth: float = 2.0
+    cut_hold: int = 2
     timers: Timers = field(default_factory=Timers)
     name: str = "implicit_theta"
 
@@ -63,7 +66,7 @@ class ImplicitTheta:
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
-        self._dt_prev = None
+        self._ceiling = CutCeiling(self.dt_growth, self.cut_hold)
         self._steps_since_sort = 0
         self._factor_key = None  # (particle order version, dt) of the solver's current factorisation
         self._order_version = 0
@@ -118,9 +121,7 @@ class ImplicitTheta:
         self._maybe_sort(state)
         dt_courant, dt_cfl, dt_force = self.courant_dt(state)
         target = self.courant_multiple * dt_courant
-        dt = min(target, dt_limit)
-        if self._dt_prev is not None:
-            dt = min(dt, self._dt_prev * self.dt_growth)
+        dt = min(target, dt_limit, self._ceiling.limit())
         if not np.isfinite(dt) or dt <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant})")
         rejected, iterations, linear, result = 0, 0, 0, None
@@ -136,7 +137,7 @@ class ImplicitTheta:
             if dt < MIN_DT_FRACTION * dt_courant:
                 raise ConvergenceFailure(f"Newton failed to converge down to dt = {dt:.3e} "
                                            f"({result.reason})")
-        self._dt_prev = dt if rejected else None
+        self._ceiling.record(dt, rejected > 0, target)
         p = state.particles
         state.time += dt
         state.step += 1

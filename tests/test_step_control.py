@@ -1,0 +1,78 @@
+"""The step-size ceiling after a cut (isfaa/integrators/implicit/step_control.py)."""
+import pytest
+
+from isfaa.integrators.implicit.step_control import CutCeiling
+
+
+def _drive(ceiling, solvable, target, steps):
+    """Emulate ImplicitTheta.step: try min(target, limit), halve until dt <= solvable."""
+    tried, rejections = [], 0
+    for _ in range(steps):
+        dt = min(target, ceiling.limit())
+        rejected = 0
+        while dt > solvable:
+            tried.append(dt)
+            dt *= 0.5
+            rejected += 1
+        tried.append(dt)
+        rejections += rejected
+        ceiling.record(dt, rejected > 0, target)
+    return tried, rejections
+
+
+def test_no_ceiling_before_a_cut():
+    c = CutCeiling()
+    assert c.limit() == float("inf")
+    c.record(1.0, False, 1.0)
+    assert c.limit() == float("inf")
+
+
+def test_unsolvable_target_costs_log_many_failures_with_backoff():
+    # Target 4, Newton converges only up to dt = 1: without back-off (hold = 0) every step
+    # after the first re-tries dt = 2 and fails (2 + 63 rejections); with hold 2, doubling,
+    # the regrowths at steps 4, 9, 18 and 35 fail (holds of 2, 4, 8, 16 steps before them,
+    # 32 after the last): 2 + 4 rejections in 64 steps.
+    _, plain = _drive(CutCeiling(2.0, hold=0), 1.0, 4.0, 64)
+    _, backoff = _drive(CutCeiling(2.0, hold=2), 1.0, 4.0, 64)
+    assert plain == 2 + 63
+    assert backoff == 2 + 4
+
+
+def test_regrowth_reaches_the_target_and_clears_the_ceiling():
+    c = CutCeiling(2.0, hold=2)
+    c.record(0.25, True, 1.0)        # cut from 1 to 0.25
+    assert c.limit() == 0.25
+    for _ in range(2):               # held for two steps
+        c.record(0.25, False, 1.0)
+    assert c.limit() == 0.5          # then grows by 2 per step
+    c.record(0.5, False, 1.0)
+    assert c.limit() == 1.0
+    c.record(1.0, False, 1.0)        # reached the target: no ceiling, hold reset
+    assert c.limit() == float("inf") and c.next_hold == -1
+
+
+def test_failed_regrowth_doubles_the_hold_up_to_max():
+    c = CutCeiling(2.0, hold=2, max_hold=8)
+    c.record(0.5, True, 1.0)
+    assert c.steps_left == 2
+    holds = []
+    for _ in range(4):
+        while c.steps_left:
+            c.record(0.5, False, 1.0)
+        c.record(0.5, True, 1.0)     # the regrowth to 1.0 was cut back to 0.5
+        holds.append(c.steps_left)
+    assert holds == [4, 8, 8, 8]
+
+
+def test_snapshot_limited_step_does_not_count_as_regrowth():
+    c = CutCeiling(2.0, hold=0)
+    c.record(0.5, True, 1.0)
+    c.record(0.3, False, 1.0)        # shortened by an output time, below the ceiling
+    assert c.cap == 0.5 and c.limit() == 1.0
+
+
+@pytest.mark.parametrize("hold", [0, 3])
+def test_hold_zero_is_plain_regrowth(hold):
+    c = CutCeiling(2.0, hold=hold)
+    c.record(0.5, True, 1.0)
+    assert c.limit() == (1.0 if hold == 0 else 0.5)
