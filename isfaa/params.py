@@ -85,6 +85,9 @@ COMMON = {
                             "sparse Jacobian, or its per-particle diagonal blocks (cheap, for K ~ 10)",
                             choices=("pardiso", "block-jacobi")),
     "krylov_maxiter": Param(60, int, "", "Newton-Krylov: GMRES iterations per Newton iteration", minimum=1),
+    "krylov_forcing": Param("constant", str, "", "Newton-Krylov: GMRES tolerance per Newton iteration, "
+                            "constant 1e-3 or Eisenstat-Walker (loose far from the root, 0.1 down to 1e-3)",
+                            choices=("constant", "eisenstat-walker")),
     "jacobian_reuse": Param("iteration", str, "", "refactorise every Newton iteration; or keep the "
                             "factorisation within a step / across steps (modified Newton)",
                             choices=("iteration", "step", "steps")),

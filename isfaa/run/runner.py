@@ -69,6 +69,7 @@ def _newton_options(values: dict) -> NewtonOptions:
     try:
         return NewtonOptions(values["newton_tol"], values["newton_max_iter"], values["solver"],
                              values["jacobian_reuse"], krylov_maxiter=values["krylov_maxiter"],
+                             krylov_forcing=values["krylov_forcing"],
                              preconditioner=values["preconditioner"], predictor=values["newton_predictor"])
     except ValueError as err:
         raise ParameterError(str(err)) from None

@@ -27,6 +27,26 @@ from ...physics.eos.base import EOSRangeError
 from ..state import NumericalInstability
 
 
+FORCING = ("constant", "eisenstat-walker")
+EW_GAMMA, EW_ALPHA, EW_MAX = 0.9, 2.0, 0.1  # Eisenstat & Walker 1996, choice 2, capped at 0.1
+
+
+def forcing_term(opts: "NewtonOptions", norms: list, eta_prev: float | None) -> float:
+    """GMRES relative tolerance of the next Newton iteration.  Eisenstat-Walker choice 2:
+    eta_k = gamma (|F_k| / |F_k-1|)^alpha, safeguarded by gamma eta_k-1^alpha while that
+    exceeds 0.1, clipped to [krylov_tol, 0.1] (eta_0 = 0.1): loose while Newton is far from
+    the root, where a tight linear solve is wasted, tight where convergence is fast."""
+    if opts.krylov_forcing == "constant":
+        return opts.krylov_tol
+    if eta_prev is None or len(norms) < 2:
+        return EW_MAX
+    eta = EW_GAMMA * (norms[-1] / norms[-2]) ** EW_ALPHA
+    guard = EW_GAMMA * eta_prev ** EW_ALPHA
+    if guard > 0.1:
+        eta = max(eta, guard)
+    return float(min(max(eta, opts.krylov_tol), EW_MAX))
+
+
 @dataclass(frozen=True)
 class NewtonOptions:
     tol: float = 1e-7          # converged when max |F_k / scale_k| < tol
@@ -35,7 +55,9 @@ class NewtonOptions:
     reuse: str = "iteration"   # "iteration" (full Newton) | "step" | "steps" (modified Newton)
     reuse_ratio: float = 0.3   # modified Newton: refactorise when |F_new|/|F_old| exceeds this
     line_search: bool = True
-    krylov_tol: float = 1e-3   # GMRES relative tolerance (inexact Newton forcing term)
+    krylov_tol: float = 1e-3   # GMRES relative tolerance (inexact Newton forcing term; the floor
+                               # of the Eisenstat-Walker sequence)
+    krylov_forcing: str = "constant"  # "constant" (krylov_tol) | "eisenstat-walker"
     krylov_maxiter: int = 60
     krylov_exhausted_limit: int = 2  # reject the attempt after this many consecutive GMRES solves that
                                      # used all krylov_maxiter iterations without reaching krylov_tol
@@ -43,6 +65,8 @@ class NewtonOptions:
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
 
     def __post_init__(self) -> None:
+        if self.krylov_forcing not in FORCING:
+            raise ValueError(f"parameter 'krylov_forcing' must be one of {', '.join(FORCING)}, got '{self.krylov_forcing}'")
         if self.preconditioner not in ("pardiso", "block-jacobi"):
             raise ValueError(f"parameter 'preconditioner' must be pardiso or block-jacobi, got '{self.preconditioner}'")
         if self.preconditioner == "block-jacobi" and self.solver != "newton-krylov":
@@ -94,6 +118,7 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     fresh = False
     exhausted = 0  # consecutive Newton iterations whose GMRES used every allowed iteration
     own_factors = False  # the preconditioner was factorised within this solve
+    eta = None  # GMRES relative tolerance of the last iteration
     for it in range(1, opts.max_iter + 1):
         if norm < opts.tol:
             res.converged = True
@@ -101,7 +126,8 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
         if not factored or opts.reuse == "iteration":
             solver.factorize(*jacobian(y))
             factored = fresh = own_factors = True
-        dy, k = _linear_step(residual, y, f, scale, solver, opts)
+        eta = forcing_term(opts, res.norms, eta)
+        dy, k = _linear_step(residual, y, f, scale, solver, opts, eta)
         res.linear_iterations += k
         if opts.solver == "newton-krylov" and k >= opts.krylov_maxiter:
             if own_factors:
@@ -112,14 +138,14 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
             exhausted = 0
         if exhausted >= opts.krylov_exhausted_limit:
             res.iterations = it
-            res.reason = (f"GMRES did not reach krylov_tol {opts.krylov_tol:g} within krylov_maxiter "
+            res.reason = (f"GMRES did not reach its tolerance (last {eta:.1e}) within krylov_maxiter "
                           f"{opts.krylov_maxiter} in {exhausted} consecutive Newton iterations")
             break
         found = _line_search(residual, y, dy, norm, scale, opts.line_search)
         if (found is None or found[2] > norm) and not fresh:
             solver.factorize(*jacobian(y))  # stale factorisation gave no descent: refresh, retry
             fresh = own_factors = True
-            dy, k = _linear_step(residual, y, f, scale, solver, opts)
+            dy, k = _linear_step(residual, y, f, scale, solver, opts, eta)
             res.linear_iterations += k
             found = _line_search(residual, y, dy, norm, scale, opts.line_search)
         if found is None:
@@ -143,9 +169,9 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     return res
 
 
-def _linear_step(residual, y, f, scale, solver, opts):
+def _linear_step(residual, y, f, scale, solver, opts, eta):
     if opts.solver == "newton-krylov":
-        return _krylov_step(residual, y, f, scale, solver, opts)
+        return _krylov_step(residual, y, f, scale, solver, opts, eta)
     return solver.solve(-f), 0
 
 
@@ -166,14 +192,15 @@ def fd_matvec(residual, y, f, scale):
     return matvec
 
 
-def _krylov_step(residual, y, f, scale, solver, opts):
-    """GMRES on the finite-difference J v, preconditioned by the sparse factorisation."""
+def _krylov_step(residual, y, f, scale, solver, opts, eta):
+    """GMRES to relative tolerance ``eta`` on the finite-difference J v, preconditioned by
+    the sparse factorisation."""
     n = y.size
     f_scaled = f / scale
     a = spla.LinearOperator((n, n), matvec=fd_matvec(residual, y, f, scale))
     m = spla.LinearOperator((n, n), matvec=lambda r: solver.solve(r * scale) / scale)
     count = [0]
-    z, info = spla.gmres(a, -f_scaled, M=m, rtol=opts.krylov_tol, restart=opts.krylov_maxiter,
+    z, info = spla.gmres(a, -f_scaled, M=m, rtol=eta, restart=opts.krylov_maxiter,
                          maxiter=1, callback=lambda _: count.__setitem__(0, count[0] + 1),
                          callback_type="pr_norm")
     return z * scale, count[0]

@@ -1,0 +1,68 @@
+"""Newton-Krylov controls (isfaa/integrators/implicit/newton.py): the Eisenstat-Walker
+forcing sequence and the early rejection of an attempt whose GMRES keeps running out."""
+import numpy as np
+import pytest
+
+from isfaa.integrators.implicit.newton import NewtonOptions, forcing_term, newton_solve
+
+
+def test_constant_forcing_is_krylov_tol():
+    opts = NewtonOptions(solver="newton-krylov", krylov_tol=1e-3)
+    assert forcing_term(opts, [1.0, 0.5], 0.1) == 1e-3
+
+
+def test_eisenstat_walker_sequence():
+    # Eisenstat & Walker 1996 choice 2 with gamma 0.9, alpha 2, clipped to [krylov_tol, 0.1]
+    opts = NewtonOptions(solver="newton-krylov", krylov_tol=1e-3, krylov_forcing="eisenstat-walker")
+    assert forcing_term(opts, [1.0], None) == 0.1                       # eta_0
+    assert forcing_term(opts, [1.0, 0.5], 0.1) == 0.1                   # 0.9 * 0.25 capped at 0.1
+    assert forcing_term(opts, [1.0, 0.1], 0.1) == pytest.approx(0.009)  # 0.9 * 0.01; guard 0.009 < 0.1
+    assert forcing_term(opts, [1.0, 1e-3], 0.009) == 1e-3               # fast contraction: the floor
+    with pytest.raises(ValueError, match="krylov_forcing"):
+        NewtonOptions(krylov_forcing="bogus")
+
+
+class _Identity:
+    """'Preconditioner' that does nothing, so GMRES needs ~n iterations on a spread spectrum."""
+    factorizations = 0
+
+    def factorize(self, a, pattern):
+        self.factorizations += 1
+
+    def solve(self, b):
+        return b
+
+
+def _linear_problem(n=60):
+    eig = np.geomspace(1.0, 1e3, n)
+    rng = np.random.default_rng(3)
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    a = q @ np.diag(eig) @ q.T
+    b = rng.normal(size=n)
+    return (lambda y: a @ y - b), (lambda y: (None, None)), np.zeros(n), np.ones(n)
+
+
+@pytest.mark.parametrize("limit, iterations", [(2, 2), (100, 12)])
+def test_attempt_with_exhausted_gmres_is_rejected_early(limit, iterations):
+    # 3 GMRES iterations cannot reach 1e-3 on a condition number of 1e3 without a
+    # preconditioner: every linear solve is exhausted.  With the limit 2 the attempt stops
+    # after 2 Newton iterations (6 GMRES iterations) and says why; without it, it runs all 12.
+    residual, jacobian, y0, scale = _linear_problem()
+    opts = NewtonOptions(solver="newton-krylov", krylov_maxiter=3, krylov_exhausted_limit=limit, max_iter=12)
+    res = newton_solve(residual, jacobian, y0, scale, _Identity(), opts)
+    assert not res.converged
+    assert res.iterations == iterations
+    assert res.linear_iterations == 3 * iterations
+    if limit == 2:
+        assert "GMRES did not reach its tolerance" in res.reason and "2 consecutive" in res.reason
+
+
+def test_exhaustion_with_an_older_steps_preconditioner_refreshes_it_first():
+    # factored=True: the preconditioner comes from an earlier step; an exhausted solve then
+    # refreshes it (one factorisation) before exhaustions start to count.
+    residual, jacobian, y0, scale = _linear_problem()
+    solver = _Identity()
+    opts = NewtonOptions(solver="newton-krylov", krylov_maxiter=3, reuse="steps", max_iter=12)
+    res = newton_solve(residual, jacobian, y0, scale, solver, opts, factored=True)
+    assert solver.factorizations >= 1
+    assert res.iterations == 3 and not res.converged
