@@ -151,6 +151,10 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
         if found is None:
             res.reason = "line search found no valid state"
             break
+        if opts.line_search and found[2] > norm:  # no decrease even with a fresh Jacobian: taking
+            res.iterations = it                      # the shortest try uphill abandons globalisation
+            res.reason = f"no decrease along the Newton direction (|F| {norm:.2e}, shortest try {found[2]:.2e})"
+            break
         y, f, new_norm = found
         fresh = False
         if opts.reuse != "iteration" and new_norm > opts.reuse_ratio * norm:

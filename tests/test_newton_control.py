@@ -1,5 +1,6 @@
-"""Newton-Krylov controls (isfaa/integrators/implicit/newton.py): the Eisenstat-Walker
-forcing sequence and the early rejection of an attempt whose GMRES keeps running out."""
+"""Newton controls (isfaa/integrators/implicit/newton.py): the Eisenstat-Walker forcing
+sequence, the early rejection of an attempt whose GMRES keeps running out, and of one
+that finds no descent."""
 import numpy as np
 import pytest
 
@@ -66,3 +67,25 @@ def test_exhaustion_with_an_older_steps_preconditioner_refreshes_it_first():
     res = newton_solve(residual, jacobian, y0, scale, solver, opts, factored=True)
     assert solver.factorizations >= 1
     assert res.iterations == 3 and not res.converged
+
+
+class _WrongSign:
+    """Direct 'solver' of the wrong sign: its Newton direction points uphill."""
+    factorizations = 0
+
+    def factorize(self, a, pattern):
+        self.factorizations += 1
+
+    def solve(self, b):
+        return -b
+
+
+def test_attempt_without_descent_is_rejected_not_taken_uphill():
+    # F(y) = y - 1 from y = 0; the direction +F is uphill at every lambda down to 1/64.  The
+    # attempt must stop after one iteration with y unchanged, instead of accepting the
+    # shortest try (|F| 1 -> 1.016), as the line search's fallback would give.
+    opts = NewtonOptions(reuse="iteration")
+    res = newton_solve(lambda y: y - 1.0, lambda y: (None, None), np.zeros(4), np.ones(4), _WrongSign(), opts)
+    assert not res.converged and res.iterations == 1
+    assert "no decrease" in res.reason
+    assert np.all(res.y == 0.0) and res.norms == [1.0]
