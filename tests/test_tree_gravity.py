@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from isfaa.kernels import get_kernel
+from isfaa.timing import Timers
 from isfaa.physics.gravity import (DEFAULT_OPENING_ANGLE, DirectGravity, SoftenedGravity,
                                    TreeGravity, make_gravity)
 
@@ -170,3 +171,59 @@ def test_scene_physics_picks_the_solver():
     tree = make_physics({**values, "gravity": "tree", "opening_angle": 0.4}, 3, dom,
                         ("gravity",), g_const=2.0, softening=0.1).gravity
     assert type(tree) is TreeGravity and (tree.opening_angle, tree.g_const, tree.softening) == (0.4, 2.0, 0.1)
+
+
+def test_frozen_walk_equals_the_fresh_walk_at_its_reference_state():
+    # Same interactions, same moments, same sums: identical up to round-off.
+    n = 3000
+    pos = plummer_sphere(n, 5)
+    m, eps = np.full(n, 1.0 / n), np.full(n, 0.02)
+    grav = TreeGravity(KERNEL, 1.0, None, 0.5)
+    acc, phi = grav.accelerations(pos, m, eps, np.zeros(3))
+    plan = grav.freeze(pos, m, eps)
+    acc_f, phi_f = grav.frozen_accelerations(plan, pos, m, eps)
+    np.testing.assert_allclose(acc_f, acc, rtol=1e-12, atol=1e-12 * np.abs(acc).max())
+    np.testing.assert_allclose(phi_f, phi, rtol=1e-12)
+
+
+def test_frozen_walk_is_smooth_where_the_fresh_walk_jumps():
+    # Along a line of small random displacements (1e-3 of the mean spacing per unit s),
+    # max |second difference| / |a|max at 40 and 80 samples.  Jumps (nodes crossing their
+    # opening radius, particles changing cells) keep d2 constant as the spacing shrinks.
+    # Measured (N = 3000 Plummer): fresh walk 8.35e-4 at both; frozen walk 1.28e-7 and
+    # 6.5e-8, exactly direct summation's (whose d2 ~ spacing: kinks of the tabulated
+    # softening law, 1e-7 level).  Asserted: frozen within 10 % of direct at both
+    # spacings; fresh > 1000x frozen and not falling (ratio < 1.5).
+    n = 3000
+    pos = plummer_sphere(n, 6)
+    m, eps = np.full(n, 1.0 / n), np.full(n, 0.02)
+    grav = TreeGravity(KERNEL, 1.0, None, 0.5)
+    direct = DirectGravity(KERNEL)
+    plan = grav.freeze(pos, m, eps)
+    d = np.random.default_rng(7).normal(size=(n, 3)) * 1e-3 * n ** (-1 / 3)
+    scale = np.abs(grav.accelerations(pos, m, eps, np.zeros(3))[0]).max()
+
+    def max_d2(f, samples):
+        v = np.array([f(pos + s * d) for s in np.linspace(0.0, 1.0, samples + 1)])
+        return np.abs(v[2:] - 2 * v[1:-1] + v[:-2]).max() / scale
+
+    zero = np.zeros(3)
+    fresh = [max_d2(lambda x: grav.accelerations(x, m, eps, zero)[0], k) for k in (40, 80)]
+    frozen = [max_d2(lambda x: grav.frozen_accelerations(plan, x, m, eps)[0], k) for k in (40, 80)]
+    exact = [max_d2(lambda x: direct.accelerations(x, m, eps, zero)[0], k) for k in (40, 80)]
+    np.testing.assert_allclose(frozen, exact, rtol=0.1)
+    assert fresh[0] > 1000 * frozen[0] and fresh[0] / fresh[1] < 1.5
+
+
+def test_implicit_step_residual_uses_one_frozen_plan():
+    # StepResidual freezes the walk once per step; every trial state reads that plan.
+    from isfaa.physics.assembly import Physics
+    n = 200
+    pos = uniform_sphere(n, 3)
+    grav = TreeGravity(KERNEL, 1.0, None, 0.5)
+    physics = Physics(KERNEL, np.zeros(3), None, (), grav, False)
+    p = SimpleNamespace(pos=pos, mass=np.full(n, 1.0 / n), h=np.full(n, 0.1), n=n)
+    plan = physics.freeze_gravity(p, Timers())
+    assert plan is not None and plan.n == n
+    direct = Physics(KERNEL, np.zeros(3), None, (), DirectGravity(KERNEL), False)
+    assert direct.freeze_gravity(p, Timers()) is None

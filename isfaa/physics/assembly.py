@@ -50,6 +50,7 @@ class RateContext:
     h_from_rho: bool = False  # h = eta (m/rho)^(1/d) follows the evolved density (Jacobian chain rule)
     omega_derivs: tuple | None = None  # (dOmega/drho, dOmega/dr per pair) while a Jacobian is assembled
     record_switch: bool = True  # rates carry div v, curl v for a viscosity switch (see ``evaluate``)
+    gravity_plan: object | None = None  # a tree walk frozen over an implicit step (``TreeGravity.freeze``)
 
 
 @dataclass(frozen=True)
@@ -107,7 +108,7 @@ class Physics:
         return self.eos.state(p.rho[idx], p.u[idx], **kw)
 
     def context(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None,
-                record_switch: bool = True) -> RateContext:
+                record_switch: bool = True, gravity_plan=None) -> RateContext:
         """EOS state, kernel-gradient factors and pair list at the state ``p``."""
         state, grads = None, (None, None, None)
         if self.pair_terms and self.eos is not None:
@@ -120,7 +121,7 @@ class Physics:
         offsets = None if neighbours is None else neighbours.offsets
         indices = None if neighbours is None else neighbours.indices
         return RateContext(p, offsets, indices, *grads, self.periods, state, self.kernel, self.evolves_density,
-                           record_switch=record_switch)
+                           record_switch=record_switch, gravity_plan=gravity_plan)
 
     def add_jacobian(self, ctx: RateContext, jac, dxdv: float, timers: Timers) -> None:
         """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step).
@@ -137,14 +138,15 @@ class Physics:
                 term.add_jacobian(ctx, jac, dxdv)
 
     def evaluate(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None,
-                 record_switch: bool = True) -> tuple[Rates, RateContext]:
+                 record_switch: bool = True, gravity_plan=None) -> tuple[Rates, RateContext]:
         """All enabled terms at the state ``p``, and the context they read (reusable for
         the Jacobian at the same state).  ``neighbours`` may be None without pair terms;
         ``t_guess``: see ``eos_state``; ``record_switch=False`` skips div v and curl v for a
         viscosity switch (one pass over the pairs), which only the step's final rates need
-        (Newton's trial states do not)."""
+        (Newton's trial states do not); ``gravity_plan``: a tree walk frozen over the
+        implicit step (``freeze_gravity``), else gravity is evaluated afresh."""
         rates = Rates.zeros(p.n, p.dim)
-        ctx = self.context(p, neighbours if self.pair_terms else None, timers, t_guess, record_switch)
+        ctx = self.context(p, neighbours if self.pair_terms else None, timers, t_guess, record_switch, gravity_plan)
         for term in self.pair_terms:
             with timers.section(term.name):
                 term.add(ctx, rates)
@@ -154,6 +156,14 @@ class Physics:
         if neighbours is not None and not self.pair_terms:
             ctx = self.context(p, neighbours, timers)  # pair list for a Jacobian (implicit)
         return rates, ctx
+
+    def freeze_gravity(self, p: ParticleSet, timers: Timers):
+        """A gravity walk frozen at the state ``p`` (None where gravity has no tree), which
+        keeps an implicit step's residual smooth in the positions (``tree_plan``)."""
+        if self.gravity is None or not hasattr(self.gravity, "freeze"):
+            return None
+        with timers.section("gravity"):
+            return self.gravity.freeze(p.pos, p.mass, self.gravity.softening_lengths(p))
 
     def rates(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None) -> tuple[Rates, EOSState | None]:
         """Rates and EOS state at ``p`` (see ``evaluate``)."""

@@ -79,8 +79,9 @@ class ImplicitTheta:
         return self.builds
 
     # -- rates at a state -------------------------------------------------------
-    def _evaluate(self, p: ParticleSet, nl: NeighbourList, t_guess=None, record_switch: bool = True):
-        return self.physics.evaluate(p, nl, self.timers, t_guess, record_switch)
+    def _evaluate(self, p: ParticleSet, nl: NeighbourList, t_guess=None, record_switch: bool = True,
+                  gravity_plan=None):
+        return self.physics.evaluate(p, nl, self.timers, t_guess, record_switch, gravity_plan)
 
     def start(self, state: SimState) -> None:
         sort_particles_morton(state.particles)
@@ -243,7 +244,9 @@ class StepResidual:
     ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates`` and context ``ctx`` (what the
     Jacobian and the step's end read).  ``final=True`` also records a viscosity switch's
-    div v (only the solution needs it)."""
+    div v (only the solution needs it).  Tree gravity is walked with the interaction lists
+    frozen at the step's start (``Physics.freeze_gravity``): a fresh walk jumps where nodes
+    cross their opening radius, ~1000x Newton's tolerance at N = 1e4."""
 
     def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList) -> None:
         p0, f0, theta = state.particles, state.rates, integ.theta
@@ -252,13 +255,15 @@ class StepResidual:
         self.t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
         self.explicit_part = _pack(p0) + dt * (1.0 - theta) * _pack_rates(f0)
         self.drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
+        self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.y = self.q = self.rates = self.ctx = None
 
     def __call__(self, y: np.ndarray, final: bool = False) -> np.ndarray:
         y = y.reshape(self.explicit_part.shape)
         q = self.integ._trial(self.p0, self.drift0, y, self.theta_dt)
         check_state(q, self.t_end)
-        rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final)
+        rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final,
+                                          gravity_plan=self.gravity_plan)
         self.y, self.q, self.rates, self.ctx = y, q, rates, ctx
         return (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
 

@@ -171,8 +171,14 @@ class SoftenedGravity(ABC):
         return p.h if self.softening is None else np.full(p.n, self.softening)
 
     def add(self, ctx, rates) -> None:
+        """Add the accelerations and set the potential; with ``ctx.gravity_plan`` (a walk
+        frozen over an implicit step, ``TreeGravity.freeze``) from that plan."""
         p = ctx.particles
-        acc, phi = self.accelerations(p.pos, p.mass, self.softening_lengths(p), ctx.periods)
+        plan = getattr(ctx, "gravity_plan", None)
+        if plan is not None and plan.n == p.n:
+            acc, phi = self.frozen_accelerations(plan, p.pos, p.mass, self.softening_lengths(p))
+        else:
+            acc, phi = self.accelerations(p.pos, p.mass, self.softening_lengths(p), ctx.periods)
         rates.acc += acc
         rates.potential[:] = phi
 

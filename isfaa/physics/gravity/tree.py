@@ -15,6 +15,9 @@ References: Barnes & Hut 1986, Nature 324, 446 (algorithm); Barnes 1990, J. Comp
 364, 1105 (GADGET-2: softened leaves, stack-free walk, opening of nodes within the
 softening).
 
+Implicit steps freeze the walk (``freeze``, ``tree_plan``): the residual must be a smooth
+function of the positions for Newton to converge, and a fresh walk is not.
+
 The softening convention (eps_ij = (eps_i + eps_j)/2, kernel-consistent force of
 ``softening.py``), ``add`` and the near-field Jacobian are those of ``DirectGravity``
 (shared base ``SoftenedGravity``), so theta -> 0 reproduces direct summation.
@@ -30,6 +33,7 @@ import numpy as np
 from .direct import SoftenedGravity
 from .softening import softening_table
 from .tree_build import Octree, build_octree
+from .tree_plan import TreePlan, frozen_moments, frozen_walk, record_plan
 from .tree_walk import group_walk, target_groups, tree_walk
 
 DEFAULT_OPENING_ANGLE = 0.5
@@ -101,3 +105,23 @@ class TreeGravity(SoftenedGravity):
         return tree_walk(tree.pos, tree.mass, tree.eps, tree.order, tree.nodes, tree.start, tree.end,
                          tree.next, tree.leaf, self.g_const, tab.force, tab.potential,
                          tab.potential_slope, tab.q_max)
+
+    # -- a walk frozen over an implicit step (tree_plan) ------------------------
+    def freeze(self, pos, mass, eps) -> TreePlan:
+        """Tree and interaction lists at the reference positions ``pos``."""
+        tree = self.build(pos, mass, eps)
+        tab = softening_table(self.kernel)
+        groups = target_groups(tree.pos.shape[0], int(self.group_size))
+        offsets, node, kind = record_plan(tree.pos, tree.eps, tree.nodes, tree.next, tree.leaf, groups, tab.q_max)
+        return TreePlan(tree.order, tree.start, tree.end, groups, offsets, node, kind)
+
+    def frozen_accelerations(self, plan: TreePlan, pos, mass, eps):
+        """(acc, phi) at the current positions from the frozen plan: a smooth function of
+        them, equal to ``accelerations`` at the plan's reference positions."""
+        spos, smass, seps, nodes = frozen_moments(plan, np.asarray(pos), np.asarray(mass), np.asarray(eps),
+                                                  self.opening_angle)
+        tab = softening_table(self.kernel)
+        with numba.parallel_chunksize(1):  # blocks of groups handed out one at a time
+            return frozen_walk(spos, smass, seps, plan.order, nodes, plan.start, plan.end, plan.groups, plan.offsets,
+                               plan.node, plan.kind, self.g_const, tab.force, tab.potential,
+                               tab.potential_slope, tab.q_max)

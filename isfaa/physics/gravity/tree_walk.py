@@ -192,6 +192,17 @@ def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_c
             k = nxt[k]
         else:
             k += 1
+    sum_group(g0, g1, pos, eps, order, g_const, force_tab, pot_tab, pot_slope, q_max, ml, n_m, pl, n_p,
+              nl, nidx, n_n, flag, acc, phi)
+
+
+@nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
+def sum_group(g0, g1, pos, eps, order, g_const, force_tab, pot_tab, pot_slope, q_max, ml, n_m, pl, n_p,
+              nl, nidx, n_n, flag, acc, phi):
+    """(acc, phi) of the targets g0..g1-1 from their gathered interaction lists: ``n_m``
+    multipoles ``ml`` (com, mass, quadrupole), ``n_p`` Newtonian point masses ``pl``, and
+    ``n_n`` near particles ``nl`` (position, mass, eps; sorted index ``nidx``), Newtonian
+    beyond q_max eps_ij of the target, softened within."""
     for t in range(g0, g1):
         xi, yi, zi = pos[t, 0], pos[t, 1], pos[t, 2]
         ei = eps[t]
