@@ -12,7 +12,8 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
   ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
 Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
-factorisation or block inverse kept across steps while it still contracts).
+factorisation or block inverse kept across steps while it still contracts) and
+``krylov_forcing`` = ISFAA_WD_FORCING (default ``constant``).
 """
 from __future__ import annotations
 
@@ -44,6 +45,8 @@ def _implicit_settings() -> dict:
     sets = {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
             "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5")),
             "jacobian_reuse": os.environ.get("ISFAA_WD_REUSE", "steps")}
+    if os.environ.get("ISFAA_WD_FORCING"):  # constant (default) | eisenstat-walker
+        sets["krylov_forcing"] = os.environ["ISFAA_WD_FORCING"]
     if os.environ.get("ISFAA_WD_PRECONDITIONER"):  # pardiso (default) | block-jacobi
         sets["preconditioner"] = os.environ["ISFAA_WD_PRECONDITIONER"]
         sets["krylov_maxiter"] = 200
