@@ -147,7 +147,14 @@ def _newton_matrix() -> None:
     bench_newton_matrix()
 
 
+def _residual_smoothness() -> None:
+    from .residual_smoothness import bench_residual_smoothness
+
+    bench_residual_smoothness()
+
+
 IMPLICIT["wd_equilibrium"] = _wd_equilibrium
+IMPLICIT["residual_smoothness"] = _residual_smoothness
 IMPLICIT["newton_matrix"] = _newton_matrix
 IMPLICIT["wd_accretion"] = _wd_accretion
 

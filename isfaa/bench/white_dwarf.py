@@ -25,8 +25,9 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "integrator", "K", "status", "reason", "steps", "wall_time", "mean_newton_iterations",
-           "rejected_steps", "mean_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances")
+COLUMNS = ("label", "integrator", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
+           "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
+           "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances")
 
 
 def _settings() -> tuple[dict, list[float]]:
@@ -59,6 +60,10 @@ def _row(label: str, rec) -> dict:
     row = {"label": label, "integrator": rec.parameters.get("integrator", "explicit"),
            "K": rec.parameters.get("courant_multiple", "") if implicit else "",
            "status": rec.meta["status"], "reason": rec.meta["status_reason"], **rec.summary}
+    if implicit:  # the K actually held (steps are cut where Newton fails) and the GMRES work
+        series = rec.arrays()
+        row["mean_linear_iterations"] = float(np.nansum(series["linear_iterations"][1:])) / max(row["steps"], 1)
+        row["max_dt_over_dt_courant"] = float(np.nanmax(series["dt_over_dt_courant"][1:]))
     row["holds_tolerances"] = all(np.isfinite(row.get(k, np.nan)) and row.get(k, np.inf) <= tol
                                   for k, tol in TOLERANCES.items())
     return row
@@ -93,6 +98,8 @@ def bench_wd_equilibrium() -> None:
               f"rho_c change {row.get('rho_c_max_rel_change', np.nan):.2e}, E_kin/|E_grav| "
               f"{row.get('e_kin_max_over_e_grav', np.nan):.2e}, drift {row.get('energy_drift_over_e_grav', np.nan):.2e}"
               f" -> {'holds' if row['holds_tolerances'] else 'misses'} the tolerances", flush=True)
+    for row in rows:
+        row["speed_vs_explicit"] = rows[0]["wall_time"] / row["wall_time"]
     RESULTS.mkdir(parents=True, exist_ok=True)
     with open(RESULTS / "wd_equilibrium.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
@@ -102,8 +109,9 @@ def bench_wd_equilibrium() -> None:
     good = [r for r in rows[1:] if r["holds_tolerances"]]
     if good:
         best = max(good, key=lambda r: float(r["K"]))
-        print(f"largest K holding the tolerances: {best['K']:g}, wall {best['wall_time']:.1f} s = "
-              f"x{explicit / best['wall_time']:.2f} the explicit speed")
+        print(f"largest K asked that holds the tolerances: {best['K']:g} (held: mean dt "
+              f"{best['mean_dt_over_dt_courant']:.1f}, max {best['max_dt_over_dt_courant']:.1f} dt_Courant), wall "
+              f"{best['wall_time']:.1f} s = x{explicit / best['wall_time']:.2f} the explicit speed")
     else:
         print("no implicit K held the tolerances")
     plot_runs([r["label"] for r in rows])
