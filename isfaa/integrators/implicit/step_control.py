@@ -3,7 +3,7 @@
 The implicit step's target is dt = K dt_Courant; a step whose Newton solve fails is cut
 (dt/2 until it converges).  Growing straight back to the target makes a run whose target
 lies beyond what Newton can solve pay one failed solve (up to ``newton_max_iter``
-iterations) on every step: measured on a 1000-particle white dwarf at K = 100, 95 % of the
+iterations) on every step: measured on a 1000-particle white dwarf at K = 100, 85 % of the
 GMRES iterations went into such repeats.  So after a cut dt is held at the converged value
 for ``hold`` steps, then may grow by ``growth`` per step; if that regrowth is rejected, the
 next hold is twice as long (up to ``max_hold``), the back-off of congestion control; a
