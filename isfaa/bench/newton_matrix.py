@@ -54,6 +54,21 @@ def _step_system(integ, state, dt):
     return residual, f, jac.newton_matrix(dt * integ.theta), jac, y0, scale
 
 
+def started_integrator(setup, values):
+    """The run's implicit integrator, started on (a copy of) the scene's particles, with a
+    viscosity switch initialised as a run does: (integrator, state)."""
+    from ..integrators import SimState
+    from ..run.runner import make_integrator
+
+    integ = make_integrator(setup, values)
+    state = SimState(setup.particles.copy())
+    integ.start(state)
+    switch = setup.physics.viscosity_switch
+    if switch is not None:
+        switch.initialise(state.particles, state.rates)
+    return integ, state
+
+
 def _probe_errors(residual, a, y, scale, p, rng) -> dict:
     n, nvar = p.n, p.dim + 2
     r = p.pos - np.average(p.pos, axis=0, weights=p.mass)
@@ -100,10 +115,9 @@ def _eigen(residual, a, y, scale) -> dict:
 
 
 def bench_newton_matrix() -> None:
-    from ..integrators import SimState
     from ..integrators.implicit.linear import BlockJacobiPreconditioner, PardisoSolver
     from ..integrators.implicit.newton import fd_matvec
-    from ..run.runner import make_integrator, plan_run
+    from ..run.runner import plan_run
     from ..timing import Timers
 
     n = int(float(os.environ.get("ISFAA_NM_N", "1000")))
@@ -115,13 +129,7 @@ def bench_newton_matrix() -> None:
     rows = []
     for k in ks:
         job = plan_run("white_dwarf", [{**sets, "courant_multiple": k}], RESULTS / "newton_matrix_run", force=True)
-        setup = job.scene.build(job.values)
-        integ = make_integrator(setup, job.values)
-        state = SimState(setup.particles)
-        integ.start(state)
-        switch = setup.physics.viscosity_switch
-        if switch is not None:
-            switch.initialise(state.particles, state.rates)
+        integ, state = started_integrator(job.scene.build(job.values), job.values)
         dt = k * integ.courant_dt(state)[0]
         residual, f, a, jac, y, scale = _step_system(integ, state, dt)
         row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}

@@ -49,10 +49,9 @@ def _max_second_differences(residual, y, scale, d, samples, nvar):
 
 
 def bench_residual_smoothness() -> None:
-    from ..integrators import SimState
     from ..physics.gravity import make_gravity
-    from ..run.runner import make_integrator, plan_run
-    from .newton_matrix import _step_system
+    from ..run.runner import plan_run
+    from .newton_matrix import _step_system, started_integrator
 
     n = int(float(os.environ.get("ISFAA_RS_N", "10000")))
     k = float(os.environ.get("ISFAA_RS_K", "25"))
@@ -65,12 +64,7 @@ def bench_residual_smoothness() -> None:
     rows = []
     for label, gravity in variants.items():
         setup = dataclasses.replace(base, physics=dataclasses.replace(base.physics, gravity=gravity))
-        integ = make_integrator(setup, job.values)
-        state = SimState(setup.particles.copy())
-        integ.start(state)
-        switch = setup.physics.viscosity_switch
-        if switch is not None:
-            switch.initialise(state.particles, state.rates)
+        integ, state = started_integrator(setup, job.values)
         dt = k * integ.courant_dt(state)[0]
         residual, _, _, _, y, scale = _step_system(integ, state, dt)
         nvar = state.particles.dim + 2

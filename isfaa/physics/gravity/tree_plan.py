@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .tree_build import NODE_COM, NODE_EPS_MAX, NODE_HI, NODE_LO, NODE_MASS, NODE_Q, NODE_ROPEN2, node_moments
-from .tree_walk import N_CHUNKS, sum_group
+from .tree_build import NODE_COM, NODE_MASS, NODE_Q, node_moments
+from .tree_walk import N_CHUNKS, group_box, node_test, sum_group
 
 MULTIPOLE, LEAF = 0, 1
 
@@ -50,13 +50,7 @@ def _group_decisions(g0, g1, pos, eps, nodes, nxt, leaf, q_max, out_node, out_ki
     """The walk of ``_walk_group`` for targets g0..g1-1: count its interactions, and with
     ``fill`` write them at out_*[base:]."""
     n_nodes = nodes.shape[0]
-    glox, gloy, gloz = pos[g0, 0], pos[g0, 1], pos[g0, 2]
-    ghix, ghiy, ghiz = glox, gloy, gloz
-    geps = 0.0
-    for t in range(g0, g1):
-        glox, gloy, gloz = min(glox, pos[t, 0]), min(gloy, pos[t, 1]), min(gloz, pos[t, 2])
-        ghix, ghiy, ghiz = max(ghix, pos[t, 0]), max(ghiy, pos[t, 1]), max(ghiz, pos[t, 2])
-        geps = max(geps, eps[t])
+    box = group_box(g0, g1, pos, eps)
     count = 0
     k = 0
     while k < n_nodes:
@@ -64,16 +58,8 @@ def _group_decisions(g0, g1, pos, eps, nodes, nxt, leaf, q_max, out_node, out_ki
         if row[NODE_MASS] == 0.0:
             k = nxt[k]
             continue
-        cx, cy, cz = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
-        dx = max(glox - cx, 0.0, cx - ghix)
-        dy = max(gloy - cy, 0.0, cy - ghiy)
-        dz = max(gloz - cz, 0.0, cz - ghiz)
-        bx = max(row[NODE_LO] - ghix, 0.0, glox - row[NODE_HI])
-        by = max(row[NODE_LO + 1] - ghiy, 0.0, gloy - row[NODE_HI + 1])
-        bz = max(row[NODE_LO + 2] - ghiz, 0.0, gloz - row[NODE_HI + 2])
-        soft = 0.5 * q_max * (geps + row[NODE_EPS_MAX])
-        far = bx * bx + by * by + bz * bz > soft * soft
-        if far and dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]:
+        _, accept = node_test(row, box, q_max)
+        if accept:
             if fill:
                 out_node[base + count] = k
                 out_kind[base + count] = MULTIPOLE

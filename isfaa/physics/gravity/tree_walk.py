@@ -139,18 +139,43 @@ def group_walk(pos, mass, eps, order, nodes, start, end, nxt, leaf, groups, g_co
     return acc, phi
 
 
+@nb.njit(cache=True, inline="always")
+def group_box(g0, g1, pos, eps):
+    """(lo x, y, z, hi x, y, z, largest softening) of the targets g0..g1-1."""
+    glox, gloy, gloz = pos[g0, 0], pos[g0, 1], pos[g0, 2]
+    ghix, ghiy, ghiz = glox, gloy, gloz
+    geps = 0.0
+    for t in range(g0, g1):
+        glox, gloy, gloz = min(glox, pos[t, 0]), min(gloy, pos[t, 1]), min(gloz, pos[t, 2])
+        ghix, ghiy, ghiz = max(ghix, pos[t, 0]), max(ghiy, pos[t, 1]), max(ghiz, pos[t, 2])
+        geps = max(geps, eps[t])
+    return glox, gloy, gloz, ghix, ghiy, ghiz, geps
+
+
+@nb.njit(cache=True, inline="always")
+def node_test(row, box, q_max):
+    """(far, accept) of a node for a target group's ``box``: far = no softened pair with the
+    group (boxes more than q_max (eps_max,g + eps_max,n)/2 apart); accept = far and the
+    group's box beyond the node's opening radius from its centre of mass."""
+    glox, gloy, gloz, ghix, ghiy, ghiz, geps = box
+    cx, cy, cz = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
+    dx = max(glox - cx, 0.0, cx - ghix)
+    dy = max(gloy - cy, 0.0, cy - ghiy)
+    dz = max(gloz - cz, 0.0, cz - ghiz)
+    bx = max(row[NODE_LO] - ghix, 0.0, glox - row[NODE_HI])
+    by = max(row[NODE_LO + 1] - ghiy, 0.0, gloy - row[NODE_HI + 1])
+    bz = max(row[NODE_LO + 2] - ghiz, 0.0, gloz - row[NODE_HI + 2])
+    soft = 0.5 * q_max * (geps + row[NODE_EPS_MAX])
+    far = bx * bx + by * by + bz * bz > soft * soft
+    return far, far and dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]
+
+
 @nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
 def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
                 force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, flag, acc, phi):
     """Interaction lists of the targets g0..g1-1, then the sums for each of them."""
     n_nodes = nodes.shape[0]
-    glox, gloy, gloz = pos[g0, 0], pos[g0, 1], pos[g0, 2]
-    ghix, ghiy, ghiz = glox, gloy, gloz
-    geps = 0.0
-    for t in range(g0, g1):  # the group's bounding box and largest softening
-        glox, gloy, gloz = min(glox, pos[t, 0]), min(gloy, pos[t, 1]), min(gloz, pos[t, 2])
-        ghix, ghiy, ghiz = max(ghix, pos[t, 0]), max(ghiy, pos[t, 1]), max(ghiz, pos[t, 2])
-        geps = max(geps, eps[t])
+    box = group_box(g0, g1, pos, eps)
     n_m = 0
     n_p = 0
     n_n = 0
@@ -160,17 +185,9 @@ def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_c
         if row[NODE_MASS] == 0.0:
             k = nxt[k]
             continue
-        cx, cy, cz = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
-        dx = max(glox - cx, 0.0, cx - ghix)
-        dy = max(gloy - cy, 0.0, cy - ghiy)
-        dz = max(gloz - cz, 0.0, cz - ghiz)
-        bx = max(row[NODE_LO] - ghix, 0.0, glox - row[NODE_HI])
-        by = max(row[NODE_LO + 1] - ghiy, 0.0, gloy - row[NODE_HI + 1])
-        bz = max(row[NODE_LO + 2] - ghiz, 0.0, gloz - row[NODE_HI + 2])
-        soft = 0.5 * q_max * (geps + row[NODE_EPS_MAX])
-        far = bx * bx + by * by + bz * bz > soft * soft  # no softened pair with the group
-        if far and dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]:
-            ml[0, n_m], ml[1, n_m], ml[2, n_m] = cx, cy, cz
+        far, accept = node_test(row, box, q_max)
+        if accept:
+            ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
             ml[3, n_m] = row[NODE_MASS]
             for c in range(6):
                 ml[4 + c, n_m] = row[NODE_Q + c]
