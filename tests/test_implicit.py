@@ -303,7 +303,8 @@ def test_freefall_stable_at_k1000(tmp_path):
 @pytest.mark.parametrize("setting, key", [("solver=bogus", "solver"), ("theta=0.3", "theta"),
                                           ("theta=1.5", "theta"), ("jacobian_reuse=x", "jacobian_reuse"),
                                           ("preconditioner=ilu", "preconditioner"),
-                                          ("preconditioner=block-jacobi", "preconditioner")])
+                                          ("preconditioner=block-jacobi", "preconditioner"),
+                                          ("preconditioner=block-sgs", "preconditioner")])
 def test_bad_solver_options_exit_2_nothing_written(tmp_path, capsys, setting, key):
     out = tmp_path / "run"
     code = main(["run", "freefall", "--set", "integrator=implicit", "--set", setting, "--out", str(out), "--quiet"])
@@ -353,15 +354,16 @@ def freefall_default(tmp_path_factory):
 
 
 @pytest.mark.parametrize("variant", [{"solver": "newton-krylov"}, {"jacobian_reuse": "step"},
-                                     {"solver": "newton-krylov", "preconditioner": "block-jacobi"}],
-                         ids=["newton-krylov", "reuse-step", "newton-krylov-block-jacobi"])
+                                     {"solver": "newton-krylov", "preconditioner": "block-jacobi"},
+                                     {"solver": "newton-krylov", "preconditioner": "block-sgs"}],
+                         ids=["newton-krylov", "reuse-step", "newton-krylov-block-jacobi", "newton-krylov-block-sgs"])
 def test_solver_variants_reach_the_default_end_state(tmp_path, freefall_default, variant):
     # Every step solves the same equations to |F / scale|_max < tol (1e-7), and J ~ I at
     # K = 1, so two solutions of a step differ by <~ 2 tol * scale; over the run this adds up
     # to <~ 2 tol * steps (7 steps here), relative to max |v| and rho.  Measured: newton-krylov
     # 1.1e-7 (v) / 7.4e-8 (rho), reuse=step 2.8e-10 / 2.4e-8; bound 3 tol * steps = 2.1e-6.
-    # Block-Jacobi GMRES solves the same Newton systems to the same forcing term (1e-3), so the
-    # same bound holds.
+    # Block-Jacobi and block-SGS GMRES solve the same Newton systems to the same forcing term
+    # (1e-3), so the same bound holds.
     ref_rec, (pos0, vel0, rho0) = freefall_default
     out = tmp_path / "variant"
     rec = _run(out, "freefall", **SMALL_FREEFALL, **variant)

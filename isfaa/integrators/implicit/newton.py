@@ -25,6 +25,7 @@ import scipy.sparse.linalg as spla
 
 from ...physics.eos.base import EOSRangeError
 from ..state import NumericalInstability
+from .linear import KRYLOV_ONLY, PRECONDITIONERS
 
 
 FORCING = ("constant", "eisenstat-walker")
@@ -61,16 +62,17 @@ class NewtonOptions:
     krylov_maxiter: int = 60
     krylov_exhausted_limit: int = 2  # reject the attempt after this many consecutive GMRES solves that
                                      # used all krylov_maxiter iterations without reaching krylov_tol
-    preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" (newton-krylov only)
+    preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" | "block-sgs" (these two newton-krylov only)
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
 
     def __post_init__(self) -> None:
         if self.krylov_forcing not in FORCING:
             raise ValueError(f"parameter 'krylov_forcing' must be one of {', '.join(FORCING)}, got '{self.krylov_forcing}'")
-        if self.preconditioner not in ("pardiso", "block-jacobi"):
-            raise ValueError(f"parameter 'preconditioner' must be pardiso or block-jacobi, got '{self.preconditioner}'")
-        if self.preconditioner == "block-jacobi" and self.solver != "newton-krylov":
-            raise ValueError("parameter 'preconditioner' = 'block-jacobi' needs 'solver' = 'newton-krylov' "
+        if self.preconditioner not in PRECONDITIONERS:
+            raise ValueError(f"parameter 'preconditioner' must be one of {', '.join(PRECONDITIONERS)}, "
+                             f"got '{self.preconditioner}'")
+        if self.preconditioner in KRYLOV_ONLY and self.solver != "newton-krylov":
+            raise ValueError(f"parameter 'preconditioner' = '{self.preconditioner}' needs 'solver' = 'newton-krylov' "
                              f"(it is not a linear solver by itself); got solver '{self.solver}'")
 
 

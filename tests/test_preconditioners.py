@@ -1,0 +1,96 @@
+"""Newton-Krylov preconditioners (isfaa.integrators.implicit.linear) against dense linear algebra."""
+import numpy as np
+import pytest
+import scipy.sparse.linalg as spla
+
+from isfaa.integrators.implicit.linear import make_linear_solver
+from isfaa.physics.jacobian import BlockJacobian
+from isfaa.timing import Timers
+
+
+def _block_matrix(n=40, nvar=5, seed=3):
+    """A Newton matrix I - D on a random symmetric pair pattern (CSR in BlockJacobian's
+    block-row layout), diagonally dominant enough to be safely invertible."""
+    rng = np.random.default_rng(seed)
+    pairs = {i: set() for i in range(n)}
+    for _ in range(4 * n):
+        i, j = rng.integers(0, n, 2)
+        if i != j:
+            pairs[i].add(j)
+            pairs[j].add(i)
+    offsets = np.zeros(n + 1, np.int64)
+    offsets[1:] = np.cumsum([len(pairs[i]) for i in range(n)])
+    indices = np.concatenate([sorted(pairs[i]) for i in range(n)]).astype(np.int64)
+    jac = BlockJacobian.from_pairs(offsets, indices, nvar)
+    jac.blocks[:] = 0.05 * rng.normal(size=jac.blocks.shape)
+    return jac.newton_matrix(1.0), nvar
+
+
+def test_block_sgs_applies_the_inverse_of_its_splitting():
+    # M = (D + L) D^-1 (D + U) with D the 5x5 diagonal blocks (Saad 2003, sec. 10.2): the
+    # apply must solve M x = b exactly (to round-off), whatever the matrix
+    a, nvar = _block_matrix()
+    dense = a.toarray()
+    n = a.shape[0] // nvar
+    d = np.zeros_like(dense)
+    for i in range(n):
+        s = slice(i * nvar, (i + 1) * nvar)
+        d[s, s] = dense[s, s]
+    lower = np.tril(dense - d)
+    upper = np.triu(dense - d)
+    m = (d + lower) @ np.linalg.inv(d) @ (d + upper)
+    pre = make_linear_solver(Timers(), "block-sgs", nvar)
+    pre.factorize(a, object())
+    b = np.random.default_rng(0).normal(size=a.shape[0])
+    x = pre.solve(b)
+    assert np.linalg.norm(m @ x - b) / np.linalg.norm(b) < 1e-12
+
+
+def _shifted_block_laplacian(n=300, nvar=5, coupling=5.0, seed=5):
+    """I + c L (x) B for the graph Laplacian L of n points on a line, each joined to its 3
+    nearest neighbours per side, B = I + dense noise of 0.05: the shape of an implicit step's
+    sound-wave operator I + (theta dt)^2 c_s^2 (-Laplacian), strongly coupled at c = 5.
+    The points are numbered at random, so no sweep follows the line."""
+    rng = np.random.default_rng(seed)
+    label = rng.permutation(n)  # label[k]: the particle index of the k-th point on the line
+    pairs = {i: [] for i in range(n)}
+    for k in range(n):
+        for m in range(max(0, k - 3), min(n, k + 4)):
+            if m != k:
+                pairs[label[k]].append(label[m])
+    offsets = np.zeros(n + 1, np.int64)
+    offsets[1:] = np.cumsum([len(pairs[i]) for i in range(n)])
+    indices = np.concatenate([sorted(pairs[i]) for i in range(n)]).astype(np.int64)
+    jac = BlockJacobian.from_pairs(offsets, indices, nvar)
+    for i in range(n):
+        for e in range(offsets[i], offsets[i + 1]):
+            b = np.eye(nvar) + 0.05 * rng.normal(size=(nvar, nvar))
+            jac.blocks[jac.pair_slot[e]] = coupling * b          # D_ij: newton_matrix gives -c B
+            jac.blocks[jac.diag_slot[i]] -= coupling * b         # D_ii: + c sum B
+    return jac.newton_matrix(1.0), nvar
+
+
+def test_block_sgs_beats_block_jacobi_inside_gmres():
+    # On a strongly coupled operator Gauss-Seidel's coupling must cut GMRES iterations well
+    # below block Jacobi's (the point of having it); both reach the tolerance.  Measured: 31
+    # against 60 iterations to 1e-8; asserted: at most 3/4 of block Jacobi's.
+    a, nvar = _shifted_block_laplacian()
+    b = np.random.default_rng(1).normal(size=a.shape[0])
+    counts = {}
+    for kind in ("block-jacobi", "block-sgs"):
+        pre = make_linear_solver(Timers(), kind, nvar)
+        pre.factorize(a, object())
+        hist = []
+        x, info = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=200,
+                             maxiter=1, callback=hist.append, callback_type="pr_norm")
+        assert info == 0 and np.linalg.norm(a @ x - b) < 1e-6 * np.linalg.norm(b)
+        counts[kind] = len(hist)
+    assert counts["block-sgs"] <= 0.75 * counts["block-jacobi"]
+
+
+def test_krylov_only_preconditioners_need_newton_krylov():
+    from isfaa.integrators.implicit.newton import NewtonOptions
+
+    with pytest.raises(ValueError, match="block-sgs"):
+        NewtonOptions(preconditioner="block-sgs")
+    assert NewtonOptions(solver="newton-krylov", preconditioner="block-sgs").preconditioner == "block-sgs"
