@@ -1,4 +1,5 @@
 """The step-size ceiling after a cut (isfaa/integrators/implicit/step_control.py)."""
+import numpy as np
 import pytest
 
 from isfaa.integrators.implicit.step_control import CutCeiling
@@ -76,3 +77,41 @@ def test_hold_zero_is_plain_regrowth(hold):
     c = CutCeiling(2.0, hold=hold)
     c.record(0.5, True, 1.0)
     assert c.limit() == (1.0 if hold == 0 else 0.5)
+
+
+def _recorded_run(ceiling, solvable, target, steps):
+    """Drive like ``_drive`` and keep the run file's columns: dt, rejected_steps, target
+    (the first row is the run file's initial row, NaN), with the live state after each step."""
+    dts, cuts, targets, states = [np.nan], [np.nan], [np.nan], []
+    for _ in range(steps):
+        dt, rejected = min(target, ceiling.limit()), 0
+        while dt > solvable:
+            dt, rejected = 0.5 * dt, rejected + 1
+        ceiling.record(dt, rejected > 0, target)
+        dts.append(dt), cuts.append(rejected), targets.append(target)
+        states.append((ceiling.cap, ceiling.steps_left, ceiling.next_hold, ceiling.limit()))
+    return np.array(dts), np.array(cuts, dtype=float), np.array(targets), states
+
+
+def test_replay_of_a_run_file_restores_the_live_ceiling_after_every_step():
+    # a resumed run must try the dt the uninterrupted run would have tried: held, regrowing
+    # or back-off doubled; replaying any prefix of the recorded steps gives the live state
+    dts, cuts, targets, states = _recorded_run(CutCeiling(2.0, hold=2), 1.0, 4.0, 40)
+    for k in range(1, len(states) + 1):
+        c = CutCeiling(2.0, hold=2)
+        c.replay(dts[:k + 1], cuts[:k + 1], targets[:k + 1])
+        assert (c.cap, c.steps_left, c.next_hold, c.limit()) == states[k - 1]
+
+
+def test_implicit_integrator_restores_its_ceiling_from_a_run_series(tmp_path):
+    from isfaa.run.runner import make_integrator, plan_run
+
+    job = plan_run("freefall", [{"n": 300, "integrator": "implicit", "courant_multiple": 4.0}], tmp_path / "r", force=False)
+    integ = make_integrator(job.scene.build(job.values), job.values)
+    dt_courant = 0.01
+    series = {"dt": np.array([np.nan, 0.01, 0.01]), "rejected_steps": np.array([np.nan, 2.0, 0.0]),
+              "dt_courant": np.array([np.nan, dt_courant, dt_courant])}
+    integ.restore_step_control(series)
+    # cut from 4 dt_C to 1 dt_C, then one of the two held steps done: one more step held at 0.01
+    assert integ._ceiling.limit() == pytest.approx(0.01)
+    assert integ._ceiling.steps_left == 1

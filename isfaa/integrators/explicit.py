@@ -53,6 +53,9 @@ class ExplicitKDK:
         self.neighbours.maybe_sort(state.particles, force=True)
         self.evaluate(state)
 
+    def restore_step_control(self, series: dict) -> None:
+        """Nothing to restore on resume: every step's dt follows from the state alone."""
+
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
         return state_courant_dt(state, self.control)
 

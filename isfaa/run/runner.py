@@ -94,6 +94,7 @@ def run_simulation(job: Job, *, force: bool = False, quiet: bool = True, resume:
     integ = make_integrator(setup, job.values)
     if resume:
         rec, state = _resume_state(job, setup)
+        integ.restore_step_control(rec.series)  # e.g. the implicit step ceiling after cuts
     else:
         _prepare_directory(job.out, force)
         rec = _new_record(job, setup)

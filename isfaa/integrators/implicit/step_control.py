@@ -8,11 +8,15 @@ GMRES iterations went into such repeats.  So after a cut dt is held at the conve
 for ``hold`` steps, then may grow by ``growth`` per step; if that regrowth is rejected, the
 next hold is twice as long (up to ``max_hold``), the back-off of congestion control; a
 regrowth that reaches the target clears the ceiling and resets the hold.  ``hold = 0``
-gives the plain regrowth by ``growth`` per step.
+gives the plain regrowth by ``growth`` per step.  The ceiling is a function of the accepted
+steps' (dt, cut or not, target) alone, so a resumed run rebuilds it from its run file
+(:meth:`CutCeiling.replay`).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+import numpy as np
 
 
 @dataclass
@@ -48,3 +52,10 @@ class CutCeiling:
             self.cap = dt
         if dt >= target * (1.0 - 1e-12):
             self.cap, self.steps_left, self.next_hold = None, 0, -1
+
+    def replay(self, dts, rejected, targets) -> None:
+        """Apply ``record`` to a run's accepted steps in order (rows with a NaN dt, such as
+        a run file's initial row, are skipped): the state the live run had after them."""
+        for dt, cuts, target in zip(dts, rejected, targets):
+            if np.isfinite(dt):
+                self.record(float(dt), bool(cuts > 0), float(target))

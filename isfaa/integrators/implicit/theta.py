@@ -99,6 +99,13 @@ class ImplicitTheta:
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
         return state_courant_dt(state, self.control)
 
+    def restore_step_control(self, series: dict) -> None:
+        """The step ceiling a resumed run had at its snapshot, replayed from the run file's
+        time series of the steps up to it (dt, rejected_steps, dt_courant)."""
+        self._ceiling = CutCeiling(self.dt_growth, self.cut_hold)
+        self._ceiling.replay(series["dt"], series["rejected_steps"],
+                             self.courant_multiple * np.asarray(series["dt_courant"], dtype=float))
+
     # -- neighbour list and Jacobian pattern frozen over a step -----------------------
     def _ensure_list(self, pos: np.ndarray, h: np.ndarray, skin: float | None = None) -> None:
         """Keep a list valid around the positions and smoothing lengths ``pos``, ``h``
