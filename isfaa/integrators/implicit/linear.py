@@ -146,60 +146,71 @@ class BlockJacobiPreconditioner(DirectSolver):
 
 
 @nb.njit(cache=True)
-def _symmetric_block_gauss_seidel(indptr, cols, data, inv, nvar, b, x):
-    """x = M^-1 b for M = (D + L) D^-1 (D + U), D the nvar x nvar diagonal blocks (inverses
-    ``inv``), L and U the strictly lower and upper block parts of the CSR matrix (block-row
-    layout of :class:`BlockJacobian`: the nvar rows of particle i share one sorted column
-    pattern, slot s of row a at indptr[i nvar + a] + s nvar): a forward sweep
+def _csr_to_blocks(indptr, cols, data, nvar):
+    """The CSR matrix of :class:`BlockJacobian`'s block-row layout (the nvar rows of particle
+    i share one sorted column pattern; slot s of row a at indptr[i nvar + a] + s nvar) as
+    contiguous blocks: (slot_start, block_col, blocks[slot, a, c], diagonal slot per particle)."""
+    n = (indptr.size - 1) // nvar
+    slot_start = np.empty(n + 1, np.int64)
+    slot_start[0] = 0
+    for i in range(n):
+        slot_start[i + 1] = slot_start[i] + (indptr[i * nvar + 1] - indptr[i * nvar]) // nvar
+    block_col = np.empty(slot_start[n], np.int64)
+    blocks = np.empty((slot_start[n], nvar, nvar))
+    diag = np.empty(n, np.int64)
+    for i in range(n):
+        width = slot_start[i + 1] - slot_start[i]
+        for s in range(width):
+            j = cols[indptr[i * nvar] + s * nvar] // nvar
+            block_col[slot_start[i] + s] = j
+            if j == i:
+                diag[i] = slot_start[i] + s
+            for a in range(nvar):
+                lo = indptr[i * nvar + a] + s * nvar
+                for c in range(nvar):
+                    blocks[slot_start[i] + s, a, c] = data[lo + c]
+    return slot_start, block_col, blocks, diag
+
+
+@nb.njit(cache=True)
+def _symmetric_block_gauss_seidel(slot_start, block_col, blocks, diag, inv, b, x):
+    """x = M^-1 b for M = (D + L) D^-1 (D + U), D the diagonal blocks (inverses ``inv``), L
+    and U the blocks below and above them (``_csr_to_blocks``): a forward sweep
     (D + L) z = b, then x_i = z_i - D_i^-1 sum_{j > i} A_ij x_j backwards.  One pass over
-    the nonzeros, block by block (each z_j read once per particle, not once per row);
-    sequential over the particles (row i needs rows < i)."""
-    n = inv.shape[0]
+    the blocks, each read contiguously; sequential over the particles (row i needs rows < i)."""
+    n, nvar = inv.shape[0], inv.shape[1]
     z = np.empty(n * nvar)
     r = np.empty(nvar)
-    lo = np.empty(nvar, np.int64)
     for i in range(n):
-        first = i * nvar
         for a in range(nvar):
-            lo[a] = indptr[first + a]
-            r[a] = b[first + a]
-        width = (indptr[first + 1] - indptr[first]) // nvar
-        s = 0
-        while s < width:
-            j = cols[lo[0] + s * nvar] // nvar
-            if j >= i:
-                break
-            for c in range(nvar):
-                zj = z[j * nvar + c]
-                for a in range(nvar):
-                    r[a] -= data[lo[a] + s * nvar + c] * zj
-            s += 1
+            r[a] = b[i * nvar + a]
+        for s in range(slot_start[i], diag[i]):
+            j = block_col[s] * nvar
+            for a in range(nvar):
+                acc = 0.0
+                for c in range(nvar):
+                    acc += blocks[s, a, c] * z[j + c]
+                r[a] -= acc
         for a in range(nvar):
             acc = 0.0
             for c in range(nvar):
                 acc += inv[i, a, c] * r[c]
-            z[first + a] = acc
+            z[i * nvar + a] = acc
     for i in range(n - 1, -1, -1):
-        first = i * nvar
         for a in range(nvar):
-            lo[a] = indptr[first + a]
             r[a] = 0.0
-        width = (indptr[first + 1] - indptr[first]) // nvar
-        s = width - 1
-        while s >= 0:
-            j = cols[lo[0] + s * nvar] // nvar
-            if j <= i:
-                break
-            for c in range(nvar):
-                xj = x[j * nvar + c]
-                for a in range(nvar):
-                    r[a] += data[lo[a] + s * nvar + c] * xj
-            s -= 1
+        for s in range(diag[i] + 1, slot_start[i + 1]):
+            j = block_col[s] * nvar
+            for a in range(nvar):
+                acc = 0.0
+                for c in range(nvar):
+                    acc += blocks[s, a, c] * x[j + c]
+                r[a] += acc
         for a in range(nvar):
             acc = 0.0
             for c in range(nvar):
                 acc += inv[i, a, c] * r[c]
-            x[first + a] = z[first + a] - acc
+            x[i * nvar + a] = z[i * nvar + a] - acc
 
 
 class BlockGaussSeidelPreconditioner(BlockJacobiPreconditioner):
@@ -214,13 +225,11 @@ class BlockGaussSeidelPreconditioner(BlockJacobiPreconditioner):
 
     def _factorize(self, a) -> None:
         super()._factorize(a)
-        self._a = a
+        self._blocks = _csr_to_blocks(a.indptr, a.indices, a.data, self.nvar)
 
     def _solve(self, b):
         x = np.empty(b.size)
-        a = self._a
-        _symmetric_block_gauss_seidel(a.indptr, a.indices, a.data, self._inv,
-                                      self.nvar, np.ascontiguousarray(b, dtype=float), x)
+        _symmetric_block_gauss_seidel(*self._blocks, self._inv, np.ascontiguousarray(b, dtype=float), x)
         return x
 
 
