@@ -10,10 +10,13 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   isfaa bench wd_equilibrium                  # N = 1e4, explicit + K = 1, 10, 100, 1000
   ISFAA_WD_N=2000 ISFAA_WD_K=1,10 ISFAA_WD_SOLVER=direct isfaa bench wd_equilibrium
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
+  ISFAA_WD_K=10,100 ISFAA_WD_PRECONDITIONER=block-jacobi,block-sgs isfaa bench wd_equilibrium
   ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
 Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
 factorisation or block inverse kept across steps while it still contracts) and
-``krylov_forcing`` = ISFAA_WD_FORCING (default ``constant``).
+``krylov_forcing`` = ISFAA_WD_FORCING (default ``constant``).  With several
+preconditioners (comma list) the first one's runs are ``implicit_K<K>``, the others'
+``implicit_K<K>_<preconditioner>``.
 """
 from __future__ import annotations
 
@@ -25,7 +28,7 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "integrator", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
+COLUMNS = ("label", "integrator", "preconditioner", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
            "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
            "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances")
 
@@ -39,25 +42,28 @@ def _settings() -> tuple[dict, list[float]]:
     return base, ks
 
 
-def _implicit_settings() -> dict:
-    """Newton-Krylov by default: GMRES sees the full (far-field) gravity, which steps
-    beyond ~50 dt_Courant need (measured: the direct solver's near-field Jacobian cuts
-    K = 1000 to ~50 with ~25 Newton iterations per step at N = 1000)."""
+def _implicit_settings() -> list[tuple[str, dict]]:
+    """(label suffix, settings) per preconditioner.  Newton-Krylov by default: GMRES sees
+    the full (far-field) gravity, which steps beyond ~50 dt_Courant need (measured: the
+    direct solver's near-field Jacobian cuts K = 1000 to ~50 with ~25 Newton iterations
+    per step at N = 1000)."""
     sets = {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
             "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5")),
             "jacobian_reuse": os.environ.get("ISFAA_WD_REUSE", "steps")}
     if os.environ.get("ISFAA_WD_FORCING"):  # constant (default) | eisenstat-walker
         sets["krylov_forcing"] = os.environ["ISFAA_WD_FORCING"]
-    if os.environ.get("ISFAA_WD_PRECONDITIONER"):  # pardiso (default) | block-jacobi
-        sets["preconditioner"] = os.environ["ISFAA_WD_PRECONDITIONER"]
-        sets["krylov_maxiter"] = 200
-    return sets
+    kinds = [k for k in os.environ.get("ISFAA_WD_PRECONDITIONER", "").split(",") if k]
+    if not kinds:  # pardiso, the run default
+        return [("", sets)]
+    return [("" if i == 0 else f"_{kind}", {**sets, "preconditioner": kind, "krylov_maxiter": 200})
+            for i, kind in enumerate(kinds)]
 
 
 def _row(label: str, rec) -> dict:
     """The CSV row of a run record: its settings, status, summary and the tolerance verdict."""
     implicit = rec.parameters.get("integrator") == "implicit"
     row = {"label": label, "integrator": rec.parameters.get("integrator", "explicit"),
+           "preconditioner": rec.parameters.get("preconditioner", "") if implicit else "",
            "K": rec.parameters.get("courant_multiple", "") if implicit else "",
            "status": rec.meta["status"], "reason": rec.meta["status_reason"], **rec.summary}
     if implicit:  # the K actually held (steps are cut where Newton fails) and the GMRES work
@@ -88,8 +94,8 @@ def bench_wd_equilibrium() -> None:
     bench/results/wd/<label>/ (e.g. each run made by its own ``isfaa run`` on its own core)."""
     base, ks = _settings()
     runs = [("explicit", dict(base))]
-    runs += [(f"implicit_K{k:g}", {**base, "integrator": "implicit", "courant_multiple": k, **_implicit_settings()})
-             for k in ks]
+    runs += [(f"implicit_K{k:g}{suffix}", {**base, "integrator": "implicit", "courant_multiple": k, **sets})
+             for suffix, sets in _implicit_settings() for k in ks]
     rows = []
     for label, sets in runs:
         row = _run(label, sets)
