@@ -12,6 +12,7 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
   ISFAA_WD_K=10,100 ISFAA_WD_PRECONDITIONER=block-jacobi,block-sgs isfaa bench wd_equilibrium
   ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
+                                                                  # (runs not made are left out)
 Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
 factorisation or block inverse kept across steps while it still contracts) and
 ``krylov_forcing`` = ISFAA_WD_FORCING (default ``constant``).  With several
@@ -98,6 +99,9 @@ def bench_wd_equilibrium() -> None:
              for suffix, sets in _implicit_settings() for k in ks]
     rows = []
     for label, sets in runs:
+        if os.environ.get("ISFAA_WD_COLLECT") == "1" and not (RESULTS / "wd" / label / "run.h5").exists():
+            print(f"wd {label}: not run, left out of the table", flush=True)
+            continue
         row = _run(label, sets)
         rows.append(row)
         print(f"wd n={base['n']} {label}: {row['status']} wall {row['wall_time']:.1f} s, {row['steps']} steps, "
