@@ -12,10 +12,11 @@ no fill, O(N); enough while a step spans a few kernel radii of signal travel, K 
 or a symmetric block Gauss-Seidel sweep built on them (block SGS, ``linear.py``).
 All norms are of the scaled residual F / scale: convergence is its max norm below ``tol``;
 the line search asks for a decrease of its 2-norm, the merit every inexact-Newton direction
-descends (the max norm is not).  Measured on the first 5 steps of the 1e4 white dwarf at
-K = 100 (block-SGS; a driver script, alpha switch not advanced): with the max norm as merit a K = 100 attempt stalled at max |F| 9.5e-7
-("no decrease") and was rejected after 11 iterations; with the 2-norm the same step
-converged in 8, and the run reached t = 1.40 s in 180 s instead of t = 1.20 s in 214 s.
+descends (the max norm is not).  Measured on the first 5 steps of the 1e4 white dwarf
+at K = 100 (block SGS; a driver script, alpha switch not advanced): with the max norm as
+merit a K = 100 attempt stalled at max |F| 9.5e-7 ("no decrease") and was rejected after
+11 iterations; with the 2-norm the same step converged in 8, and the run reached
+t = 1.40 s in 180 s instead of t = 1.20 s in 214 s.
 An attempt whose GMRES runs out of iterations in ``krylov_exhausted_limit`` consecutive
 Newton iterations is given up at once:
 with a forcing term that large, inexact Newton converges at best linearly (Eisenstat &
