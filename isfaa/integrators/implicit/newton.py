@@ -10,15 +10,12 @@ of GMRES on the exact Jacobian-vector product
 cheaper at large N, by the inverses of the per-particle diagonal blocks (block Jacobi:
 no fill, O(N); enough while a step spans a few kernel radii of signal travel, K ~ 10)
 or a symmetric block Gauss-Seidel sweep built on them (block SGS, ``linear.py``).
-All norms are of the scaled residual F / scale: convergence is its max norm below ``tol``;
-the line search asks for a decrease of its 2-norm, the merit every inexact-Newton direction
-descends (the max norm is not).  Measured on the first 5 steps of the 1e4 white dwarf
-at K = 100 (block SGS; a driver script, alpha switch not advanced): with the max norm as
-merit a K = 100 attempt stalled at max |F| 9.5e-7 ("no decrease") and was rejected after
-11 iterations; with the 2-norm the same step converged in 8, and the run reached
-t = 1.40 s in 180 s instead of t = 1.20 s in 214 s.
-An attempt whose GMRES runs out of iterations in ``krylov_exhausted_limit`` consecutive
-Newton iterations is given up at once:
+All norms are of the scaled residual F / scale, the line search's too.  (Its 2-norm, the
+merit every inexact-Newton direction descends, was tried as the line-search merit: it
+saved a K = 100 step of the 1e4 white dwarf that stalled at max |F| 9.5e-7, but hopeless
+attempts then ran on instead of stopping at "no decrease": 682 s to t = 3 s against
+456 s at K = 100, block SGS.)  An attempt whose GMRES runs out of
+iterations in ``krylov_exhausted_limit`` consecutive Newton iterations is given up at once:
 with a forcing term that large, inexact Newton converges at best linearly (Eisenstat &
 Walker 1996, SISC 17, 16) and would spend all ``max_iter`` iterations to be rejected anyway
 (measured: 12 x 200 GMRES iterations per rejected K = 100 white-dwarf step at N = 1000).
@@ -98,27 +95,18 @@ def scaled_norm(f: np.ndarray, scale: np.ndarray) -> float:
     return float(np.max(np.abs(f / scale)))
 
 
-def merit(f: np.ndarray, scale: np.ndarray) -> float:
-    """Line-search merit |F / scale|_2: every inexact-Newton direction with |F + J d| <=
-    eta |F|, eta < 1 (what GMRES returns), is a descent direction of it (Eisenstat & Walker
-    1994, SIAM J. Optim. 4, 393), which the max norm of the convergence test does not
-    guarantee: a direction that cuts the 2-norm can leave the largest entry where it is."""
-    return float(np.linalg.norm(f / scale))
-
-
-def _line_search(residual, y, dy, merit0, scale, enabled):
-    """Largest lambda in 1, 1/2, ... 1/64 giving a valid state and a sufficient decrease of
-    the merit |F / scale|_2: (trial, F, merit) or None."""
+def _line_search(residual, y, dy, norm0, scale, enabled):
+    """Largest lambda in 1, 1/2, ... 1/64 giving a valid state and a sufficient decrease."""
     lam = 1.0
     last = None
     for _ in range(7):
         trial = y + lam * dy
         try:
             f = residual(trial)
-            m = merit(f, scale)
-            if np.isfinite(m):
-                last = (trial, f, m)
-                if not enabled or m <= (1.0 - 1e-4 * lam) * merit0:
+            n = scaled_norm(f, scale)
+            if np.isfinite(n):
+                last = (trial, f, n)
+                if not enabled or n <= (1.0 - 1e-4 * lam) * norm0:
                     return last
         except (NumericalInstability, EOSRangeError):  # trial state off the EOS's domain: shorter step
             pass
@@ -132,7 +120,7 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     ``factored``: the solver already holds a usable factorisation (modified Newton)."""
     y = y0.copy()
     f = residual(y)
-    norm, m = scaled_norm(f, scale), merit(f, scale)  # convergence test (max norm), line search (2-norm)
+    norm = scaled_norm(f, scale)
     res = NewtonResult(y, False, 0, [norm])
     fresh = False
     exhausted = 0  # consecutive Newton iterations whose GMRES used every allowed iteration
@@ -160,23 +148,21 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
             res.reason = (f"GMRES did not reach its tolerance (last {eta:.1e}) within krylov_maxiter "
                           f"{opts.krylov_maxiter} in {exhausted} consecutive Newton iterations")
             break
-        found = _line_search(residual, y, dy, m, scale, opts.line_search)
-        if (found is None or found[2] > m) and not fresh:
+        found = _line_search(residual, y, dy, norm, scale, opts.line_search)
+        if (found is None or found[2] > norm) and not fresh:
             solver.factorize(*jacobian(y))  # stale factorisation gave no descent: refresh, retry
             fresh = own_factors = True
             dy, k = _linear_step(residual, y, f, scale, solver, opts, eta)
             res.linear_iterations += k
-            found = _line_search(residual, y, dy, m, scale, opts.line_search)
+            found = _line_search(residual, y, dy, norm, scale, opts.line_search)
         if found is None:
             res.reason = "line search found no valid state"
             break
-        if opts.line_search and found[2] > m:  # no decrease even with a fresh Jacobian: taking
-            res.iterations = it                   # the shortest try uphill abandons globalisation
-            res.reason = (f"no decrease along the Newton direction (|F|_2 {m:.2e}, shortest try "
-                          f"{found[2]:.2e}; max norm {norm:.2e})")
+        if opts.line_search and found[2] > norm:  # no decrease even with a fresh Jacobian: taking
+            res.iterations = it                      # the shortest try uphill abandons globalisation
+            res.reason = f"no decrease along the Newton direction (|F| {norm:.2e}, shortest try {found[2]:.2e})"
             break
-        y, f, m = found
-        new_norm = scaled_norm(f, scale)
+        y, f, new_norm = found
         fresh = False
         if opts.reuse != "iteration" and new_norm > opts.reuse_ratio * norm:
             factored = False  # slow contraction: refresh the factorisation
