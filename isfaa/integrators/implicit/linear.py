@@ -216,8 +216,9 @@ def _symmetric_block_gauss_seidel(slot_start, block_col, blocks, diag, inv, b, x
 class BlockGaussSeidelPreconditioner(BlockJacobiPreconditioner):
     """Symmetric block Gauss-Seidel, M = (D + L) D^-1 (D + U) over the particles in Morton
     order (D: the per-particle diagonal blocks, L / U: the pair blocks below / above them;
-    Saad 2003, Iterative Methods for Sparse Linear Systems, sec. 10.2).  No set-up beyond
-    block Jacobi's inverses, no fill; one apply costs about one product with the matrix.
+    Saad 2003, Iterative Methods for Sparse Linear Systems, sec. 10.2).  Set-up: block
+    Jacobi's inverses and a copy of the matrix as contiguous blocks (0.2 s in all at
+    N = 1e4), no fill; one apply costs about one product with the matrix.
     It carries the coupling to neighbours that block Jacobi lacks: at N = 1e4, K = 50
     (white dwarf) GMRES needs 8 iterations to 1e-3 against block Jacobi's 18."""
 
