@@ -6,8 +6,12 @@ from isfaa.integrators.implicit.step_control import CutCeiling
 
 
 def _drive(ceiling, solvable, target, steps):
-    """Emulate ImplicitTheta.step: try min(target, limit), halve until dt <= solvable."""
+    """Emulate ImplicitTheta.step: try min(target, limit), halve until dt <= solvable.
+    Returns the dts tried, the total rejections and the run file's columns (dt,
+    rejected_steps, target; first row the initial row, NaN) with the live ceiling state
+    (cap, steps_left, next_hold, limit) after each step."""
     tried, rejections = [], 0
+    trace = {"dt": [np.nan], "rejected": [np.nan], "target": [np.nan], "state": []}
     for _ in range(steps):
         dt = min(target, ceiling.limit())
         rejected = 0
@@ -18,7 +22,9 @@ def _drive(ceiling, solvable, target, steps):
         tried.append(dt)
         rejections += rejected
         ceiling.record(dt, rejected > 0, target)
-    return tried, rejections
+        trace["dt"].append(dt), trace["rejected"].append(rejected), trace["target"].append(target)
+        trace["state"].append((ceiling.cap, ceiling.steps_left, ceiling.next_hold, ceiling.limit()))
+    return tried, rejections, trace
 
 
 def test_no_ceiling_before_a_cut():
@@ -33,8 +39,8 @@ def test_unsolvable_target_costs_log_many_failures_with_backoff():
     # after the first re-tries dt = 2 and fails (2 + 63 rejections); with hold 2, doubling,
     # the regrowths at steps 4, 9, 18 and 35 fail (holds of 2, 4, 8, 16 steps before them,
     # 32 after the last): 2 + 4 rejections in 64 steps.
-    _, plain = _drive(CutCeiling(2.0, hold=0), 1.0, 4.0, 64)
-    _, backoff = _drive(CutCeiling(2.0, hold=2), 1.0, 4.0, 64)
+    _, plain, _ = _drive(CutCeiling(2.0, hold=0), 1.0, 4.0, 64)
+    _, backoff, _ = _drive(CutCeiling(2.0, hold=2), 1.0, 4.0, 64)
     assert plain == 2 + 63
     assert backoff == 2 + 4
 
@@ -79,28 +85,15 @@ def test_hold_zero_is_plain_regrowth(hold):
     assert c.limit() == (1.0 if hold == 0 else 0.5)
 
 
-def _recorded_run(ceiling, solvable, target, steps):
-    """Drive like ``_drive`` and keep the run file's columns: dt, rejected_steps, target
-    (the first row is the run file's initial row, NaN), with the live state after each step."""
-    dts, cuts, targets, states = [np.nan], [np.nan], [np.nan], []
-    for _ in range(steps):
-        dt, rejected = min(target, ceiling.limit()), 0
-        while dt > solvable:
-            dt, rejected = 0.5 * dt, rejected + 1
-        ceiling.record(dt, rejected > 0, target)
-        dts.append(dt), cuts.append(rejected), targets.append(target)
-        states.append((ceiling.cap, ceiling.steps_left, ceiling.next_hold, ceiling.limit()))
-    return np.array(dts), np.array(cuts, dtype=float), np.array(targets), states
-
-
 def test_replay_of_a_run_file_restores_the_live_ceiling_after_every_step():
     # a resumed run must try the dt the uninterrupted run would have tried: held, regrowing
     # or back-off doubled; replaying any prefix of the recorded steps gives the live state
-    dts, cuts, targets, states = _recorded_run(CutCeiling(2.0, hold=2), 1.0, 4.0, 40)
-    for k in range(1, len(states) + 1):
+    _, _, run = _drive(CutCeiling(2.0, hold=2), 1.0, 4.0, 40)
+    dts, cuts, targets = (np.array(run[k], dtype=float) for k in ("dt", "rejected", "target"))
+    for k in range(1, len(run["state"]) + 1):
         c = CutCeiling(2.0, hold=2)
         c.replay(dts[:k + 1], cuts[:k + 1], targets[:k + 1])
-        assert (c.cap, c.steps_left, c.next_hold, c.limit()) == states[k - 1]
+        assert (c.cap, c.steps_left, c.next_hold, c.limit()) == run["state"][k - 1]
 
 
 def test_implicit_integrator_restores_its_ceiling_from_a_run_series(tmp_path):

@@ -14,9 +14,8 @@ steps' (dt, cut or not, target) alone, so a resumed run rebuilds it from its run
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
-
-import numpy as np
 
 
 @dataclass
@@ -57,5 +56,5 @@ class CutCeiling:
         """Apply ``record`` to a run's accepted steps in order (rows with a NaN dt, such as
         a run file's initial row, are skipped): the state the live run had after them."""
         for dt, cuts, target in zip(dts, rejected, targets):
-            if np.isfinite(dt):
+            if math.isfinite(dt):
                 self.record(float(dt), bool(cuts > 0), float(target))
