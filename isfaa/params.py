@@ -96,6 +96,8 @@ COMMON = {
     "newton_predictor": Param(True, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),
     "newton_max_iter": Param(12, int, "", "Newton iterations before the step is rejected", minimum=1),
+    "newton_rate_abort": Param(False, bool, "", "reject a step as soon as Newton's contraction rate over the "
+                               "last two iterations predicts |F| above newton_tol after newton_max_iter"),
     "dt_growth": Param(2.0, float, "", "implicit: max growth of dt per step after a cut", minimum=1.0),
     "cut_hold": Param(2, int, "", "implicit: steps held at the converged dt after a cut before dt grows "
                       "again; doubled after each failed regrowth (0: grow at once)", minimum=0),

@@ -89,3 +89,40 @@ def test_attempt_without_descent_is_rejected_not_taken_uphill():
     assert not res.converged and res.iterations == 1
     assert "no decrease" in res.reason
     assert np.all(res.y == 0.0) and res.norms == [1.0]
+
+
+class _Damped:
+    """Direct 'solver' with Jacobian 1/c on F(y) = y - 1: dy = -c F, so |F| falls by
+    |1 - c| per iteration (the linear convergence of a Newton matrix off by 1/c)."""
+    factorizations = 0
+
+    def __init__(self, c):
+        self.c = c
+
+    def factorize(self, a, pattern):
+        self.factorizations += 1
+
+    def solve(self, b):
+        return self.c * b
+
+
+def test_hopeless_needs_both_last_rates_to_predict_failure():
+    from isfaa.integrators.implicit.newton import hopeless
+
+    # rate 0.5 twice, 9 iterations left from 2.5e-3: 4.9e-6 > 1e-7
+    assert hopeless([1.0, 1e-1, 1e-2, 5e-3, 2.5e-3], 1e-7, 9)
+    assert not hopeless([1.0, 0.5, 0.25, 0.025], 1e-7, 9)   # the last rate (0.1) would converge
+    assert not hopeless([1.0, 0.5, 0.25], 1e-7, 9)          # two iterations: too early to judge
+
+
+@pytest.mark.parametrize("c, rate_abort, converged, iterations", [
+    (0.5, True, False, 3),    # rate 0.5 from |F| 1: 0.125 * 0.5^9 = 2.4e-4 > 1e-7 -> stop after 3
+    (0.5, False, False, 12),  # ... which without the test runs all 12 to |F| 2.4e-4
+    (0.95, True, True, 6),    # rate 0.05 reaches 1.6e-8 in 6: never judged hopeless
+])
+def test_rate_abort_stops_linear_convergence_that_cannot_reach_tol(c, rate_abort, converged, iterations):
+    opts = NewtonOptions(reuse="iteration", rate_abort=rate_abort, max_iter=12, tol=1e-7)
+    res = newton_solve(lambda y: y - 1.0, lambda y: (None, None), np.zeros(4), np.ones(4), _Damped(c), opts)
+    assert res.converged is converged and res.iterations == iterations
+    if rate_abort and not converged:
+        assert "predicted not to converge" in res.reason

@@ -9,7 +9,8 @@ derivatives, near-field gravity).  Per K this measures
 * the relative error |A v - J v| / |J v| for random velocities, the homologous radial
   velocity field v = r / R, random u and random rho perturbations (scaled unknowns);
 * GMRES iterations on the FD operator J to relative residuals 1e-1 and 1e-3 (restart 200),
-  preconditioned by block-Jacobi and by PARDISO's factorisation of A: what one Newton
+  preconditioned by block-Jacobi, block symmetric Gauss-Seidel and PARDISO's factorisation
+  of A: what one Newton
   iteration costs at that K;
 * with ISFAA_NM_EIG=1 (dense, N <= ~1500): the eigenvalue of smallest modulus and the most
   negative real eigenvalue of J and of A.  A negative real eigenvalue of I - theta dt D
@@ -31,7 +32,7 @@ import scipy.sparse.linalg as spla
 
 RESULTS = Path("bench/results")
 COLUMNS = ("n", "kernel", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
-           "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
+           "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
 
@@ -115,7 +116,7 @@ def _eigen(residual, a, y, scale) -> dict:
 
 
 def bench_newton_matrix() -> None:
-    from ..integrators.implicit.linear import BlockJacobiPreconditioner, PardisoSolver
+    from ..integrators.implicit.linear import make_linear_solver
     from ..integrators.implicit.newton import fd_matvec
     from ..run.runner import plan_run
     from ..timing import Timers
@@ -135,8 +136,8 @@ def bench_newton_matrix() -> None:
         row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}
         row.update(_probe_errors(residual, a, y, scale, state.particles, np.random.default_rng(1)))
         matvec = fd_matvec(residual, y, f, scale)
-        for label, solver in (("bj", BlockJacobiPreconditioner(Timers(), a.shape[0] // n)),
-                              ("pardiso", PardisoSolver(Timers()))):
+        for label, kind in (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso")):
+            solver = make_linear_solver(Timers(), kind, a.shape[0] // n)
             solver.factorize(a, jac)
             m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
             row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
@@ -146,7 +147,8 @@ def bench_newton_matrix() -> None:
         print(f"newton matrix n={n} {row['kernel']} K={k:g} (dt {dt:.3g} s): |A v - J v|/|J v| random v "
               f"{row['err_random_v']:.2e}, radial v {row['err_radial_v']:.2e}, random u {row['err_random_u']:.1e}, "
               f"random rho {row['err_random_rho']:.1e}; GMRES to 1e-1/1e-3: block-Jacobi "
-              f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
+              f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, block SGS {row['gmres_sgs_1e-1']:g}/"
+              f"{row['gmres_sgs_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
               f"{row['gmres_pardiso_1e-3']:g} (nan: not within {GMRES_RESTART})"
               + (f"; min |eig| exact {row['min_abs_eig_exact']:.3g} (min real {row['min_real_eig_exact']:.3g}), "
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"

@@ -13,11 +13,12 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   ISFAA_WD_K=10,100 ISFAA_WD_PRECONDITIONER=block-jacobi,block-sgs isfaa bench wd_equilibrium
   ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
                                                                   # (runs not made are left out)
-Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (default ``steps``: one
-factorisation or block inverse kept across steps while it still contracts) and
-``krylov_forcing`` = ISFAA_WD_FORCING (default ``constant``).  With several
-preconditioners (comma list) the first one's runs are ``implicit_K<K>``, the others'
-``implicit_K<K>_<preconditioner>``.
+Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (comma list; default ``steps``: one
+factorisation or block inverse kept across steps while it still contracts; ``step``: a
+fresh one at each step's start) and ``krylov_forcing`` = ISFAA_WD_FORCING (default
+``constant``).  With several preconditioners or reuse modes (comma lists) the first
+one's runs are ``implicit_K<K>``, the others' ``implicit_K<K>_<preconditioner>`` and
+``..._reuse-<mode>``.  Collecting checks each run's parameters against the settings asked.
 """
 from __future__ import annotations
 
@@ -29,9 +30,9 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "integrator", "preconditioner", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
+COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
            "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
-           "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances")
+           "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances", "created")
 
 
 def _settings() -> tuple[dict, list[float]]:
@@ -44,20 +45,22 @@ def _settings() -> tuple[dict, list[float]]:
 
 
 def _implicit_settings() -> list[tuple[str, dict]]:
-    """(label suffix, settings) per preconditioner.  Newton-Krylov by default: GMRES sees
-    the full (far-field) gravity, which steps beyond ~50 dt_Courant need (measured: the
-    direct solver's near-field Jacobian cuts K = 1000 to ~50 with ~25 Newton iterations
-    per step at N = 1000)."""
+    """(label suffix, settings) per preconditioner and ``jacobian_reuse``.  Newton-Krylov by
+    default: GMRES sees the full (far-field) gravity, which steps beyond ~50 dt_Courant need
+    (measured: the direct solver's near-field Jacobian cuts K = 1000 to ~50 with ~25 Newton
+    iterations per step at N = 1000).  The first preconditioner and the first reuse mode
+    give no suffix, the others ``_<preconditioner>`` and ``_reuse-<mode>``."""
     sets = {"solver": os.environ.get("ISFAA_WD_SOLVER", "newton-krylov"),
-            "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5")),
-            "jacobian_reuse": os.environ.get("ISFAA_WD_REUSE", "steps")}
+            "theta": float(os.environ.get("ISFAA_WD_THETA", "0.5"))}
     if os.environ.get("ISFAA_WD_FORCING"):  # constant (default) | eisenstat-walker
         sets["krylov_forcing"] = os.environ["ISFAA_WD_FORCING"]
+    reuses = [r for r in os.environ.get("ISFAA_WD_REUSE", "steps").split(",") if r]
     kinds = [k for k in os.environ.get("ISFAA_WD_PRECONDITIONER", "").split(",") if k]
     if not kinds:  # pardiso, the run default
-        return [("", sets)]
-    return [("" if i == 0 else f"_{kind}", {**sets, "preconditioner": kind, "krylov_maxiter": 200})
-            for i, kind in enumerate(kinds)]
+        return [("" if r == reuses[0] else f"_reuse-{r}", {**sets, "jacobian_reuse": r}) for r in reuses]
+    return [(("" if kind == kinds[0] else f"_{kind}") + ("" if r == reuses[0] else f"_reuse-{r}"),
+             {**sets, "jacobian_reuse": r, "preconditioner": kind, "krylov_maxiter": 200})
+            for kind in kinds for r in reuses]
 
 
 def _row(label: str, rec) -> dict:
@@ -65,8 +68,10 @@ def _row(label: str, rec) -> dict:
     implicit = rec.parameters.get("integrator") == "implicit"
     row = {"label": label, "integrator": rec.parameters.get("integrator", "explicit"),
            "preconditioner": rec.parameters.get("preconditioner", "") if implicit else "",
+           "jacobian_reuse": rec.parameters.get("jacobian_reuse", "") if implicit else "",
            "K": rec.parameters.get("courant_multiple", "") if implicit else "",
-           "status": rec.meta["status"], "reason": rec.meta["status_reason"], **rec.summary}
+           "status": rec.meta["status"], "reason": rec.meta["status_reason"], "created": rec.meta.get("created", ""),
+           **rec.summary}
     if implicit:  # the K actually held (steps are cut where Newton fails) and the GMRES work
         series = rec.arrays()
         row["mean_linear_iterations"] = float(np.nansum(series["linear_iterations"][1:])) / max(row["steps"], 1)
@@ -76,6 +81,23 @@ def _row(label: str, rec) -> dict:
     return row
 
 
+TEXT_COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "status", "reason", "created")
+
+
+def _table_rows(path: Path) -> dict[str, dict]:
+    """The rows of an earlier table by label (numbers as floats, empty cells kept empty):
+    what a collection keeps for runs whose directories are not on this machine."""
+    if not path.exists():
+        return {}
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    def cell(k, v):
+        if k in TEXT_COLUMNS or v == "":
+            return v
+        return v == "True" if k == "holds_tolerances" else float(v)
+    return {r["label"]: {k: cell(k, v) for k, v in r.items()} for r in rows}
+
+
 def _run(label: str, sets: dict) -> dict:
     from ..run.runfile import read_run
     from ..run.runner import plan_run, run_simulation
@@ -83,8 +105,10 @@ def _run(label: str, sets: dict) -> dict:
     out = RESULTS / "wd" / label
     if os.environ.get("ISFAA_WD_COLLECT") == "1":  # tabulate a run made earlier (e.g. in parallel)
         rec = read_run(out)
-        if rec.parameters.get("n") != sets["n"] or rec.meta["status"] != "finished":
-            raise RuntimeError(f"{out} is not a finished run with n = {sets['n']}")
+        differ = {k: (rec.parameters.get(k), v) for k, v in sets.items() if rec.parameters.get(k) != v}
+        if differ or rec.meta["status"] != "finished":
+            raise RuntimeError(f"{out} is not a finished run of these settings: status {rec.meta['status']}, "
+                               f"(run, asked) differ in {differ}")
         return _row(label, rec)
     job = plan_run("white_dwarf", [sets], out, force=True)
     return _row(label, run_simulation(job, force=True, quiet=True))
@@ -97,10 +121,14 @@ def bench_wd_equilibrium() -> None:
     runs = [("explicit", dict(base))]
     runs += [(f"implicit_K{k:g}{suffix}", {**base, "integrator": "implicit", "courant_multiple": k, **sets})
              for suffix, sets in _implicit_settings() for k in ks]
-    rows = []
+    rows, earlier = [], _table_rows(RESULTS / "wd_equilibrium.csv")
     for label, sets in runs:
         if os.environ.get("ISFAA_WD_COLLECT") == "1" and not (RESULTS / "wd" / label / "run.h5").exists():
-            print(f"wd {label}: not run, left out of the table", flush=True)
+            if label in earlier:
+                rows.append(earlier[label])
+                print(f"wd {label}: no run here, row kept from the table (run created {earlier[label]['created']})")
+            else:
+                print(f"wd {label}: not run, left out of the table", flush=True)
             continue
         row = _run(label, sets)
         rows.append(row)
@@ -109,7 +137,7 @@ def bench_wd_equilibrium() -> None:
               f"{row.get('e_kin_max_over_e_grav', np.nan):.2e}, drift {row.get('energy_drift_over_e_grav', np.nan):.2e}"
               f" -> {'holds' if row['holds_tolerances'] else 'misses'} the tolerances", flush=True)
     for row in rows:
-        row["speed_vs_explicit"] = rows[0]["wall_time"] / row["wall_time"]
+        row["speed_vs_explicit"] = rows[0]["wall_time"] / row["wall_time"] if rows[0]["label"] == "explicit" else ""
     RESULTS.mkdir(parents=True, exist_ok=True)
     with open(RESULTS / "wd_equilibrium.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
@@ -124,7 +152,7 @@ def bench_wd_equilibrium() -> None:
               f"{best['wall_time']:.1f} s = x{explicit / best['wall_time']:.2f} the explicit speed")
     else:
         print("no implicit K held the tolerances")
-    plot_runs([r["label"] for r in rows])
+    plot_runs([r["label"] for r in rows if (RESULTS / "wd" / r["label"] / "run.h5").exists()])
 
 
 def plot_runs(labels: list[str]) -> None:

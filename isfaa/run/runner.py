@@ -70,7 +70,8 @@ def _newton_options(values: dict) -> NewtonOptions:
         return NewtonOptions(values["newton_tol"], values["newton_max_iter"], values["solver"],
                              values["jacobian_reuse"], krylov_maxiter=values["krylov_maxiter"],
                              krylov_forcing=values["krylov_forcing"],
-                             preconditioner=values["preconditioner"], predictor=values["newton_predictor"])
+                             preconditioner=values["preconditioner"], predictor=values["newton_predictor"],
+                             rate_abort=values["newton_rate_abort"])
     except ValueError as err:
         raise ParameterError(str(err)) from None
 

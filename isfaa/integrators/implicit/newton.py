@@ -69,6 +69,7 @@ class NewtonOptions:
                                      # used all krylov_maxiter iterations without reaching krylov_tol
     preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" | "block-sgs" (these two newton-krylov only)
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
+    rate_abort: bool = False   # give up once the contraction rate predicts no convergence within max_iter
 
     def __post_init__(self) -> None:
         if self.krylov_forcing not in FORCING:
@@ -172,12 +173,28 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
         if not np.isfinite(norm):
             res.reason = "residual not finite"
             break
+        if opts.rate_abort and norm >= opts.tol and it < opts.max_iter and hopeless(res.norms, opts.tol, opts.max_iter - it):
+            res.reason = (f"predicted not to converge: |F| {norm:.2e} falling by {norm / res.norms[-2]:.2f} per "
+                          f"iteration stays above {opts.tol:g} over the {opts.max_iter - it} iterations left")
+            break
     else:
         res.converged = norm < opts.tol
     if not res.converged and not res.reason:
         res.reason = f"not converged in {opts.max_iter} iterations (|F| = {norm:.2e})"
     res.y = y
     return res
+
+
+def hopeless(norms: list, tol: float, left: int) -> bool:
+    """Whether the last two iterations' contraction rate q = |F_k| / |F_k-1|, kept for the
+    ``left`` iterations still allowed, leaves |F| above ``tol``: |F_k| q^left > tol (the
+    convergence-rate test of simplified Newton in RADAU5, Hairer & Wanner 1996, Solving
+    ODEs II, sec. IV.8, eq. 8.11, on residuals).  Both of the last two rates must predict
+    failure, so one damped iteration before the quadratic phase does not end the attempt."""
+    if len(norms) < 4:
+        return False
+    rates = [norms[-1] / norms[-2], norms[-2] / norms[-3]]
+    return all(norms[-1] * q ** left > tol for q in rates)
 
 
 def _linear_step(residual, y, f, scale, solver, opts, eta):

@@ -1,0 +1,35 @@
+"""Labels and table bookkeeping of the white-dwarf benchmark (isfaa/bench/white_dwarf.py):
+rows of different settings never share a label, and a collection keeps the rows of runs
+not on this machine exactly as they were."""
+import csv
+
+from isfaa.bench import white_dwarf as wd
+
+
+def test_each_preconditioner_and_reuse_mode_gets_its_own_label(monkeypatch):
+    monkeypatch.setenv("ISFAA_WD_PRECONDITIONER", "block-jacobi,block-sgs")
+    monkeypatch.setenv("ISFAA_WD_REUSE", "steps,step")
+    got = {suffix: (s["preconditioner"], s["jacobian_reuse"]) for suffix, s in wd._implicit_settings()}
+    assert got == {"": ("block-jacobi", "steps"), "_reuse-step": ("block-jacobi", "step"),
+                   "_block-sgs": ("block-sgs", "steps"), "_block-sgs_reuse-step": ("block-sgs", "step")}
+
+
+def test_default_is_pardiso_with_steps_reuse(monkeypatch):
+    monkeypatch.delenv("ISFAA_WD_PRECONDITIONER", raising=False)
+    monkeypatch.delenv("ISFAA_WD_REUSE", raising=False)
+    [(suffix, s)] = wd._implicit_settings()
+    assert suffix == "" and s["jacobian_reuse"] == "steps" and "preconditioner" not in s
+
+
+def test_earlier_table_rows_read_back_with_their_types(tmp_path):
+    row = {c: "" for c in wd.COLUMNS} | {"label": "implicit_K50", "integrator": "implicit", "K": "50.0",
+                                           "wall_time": "881.6", "holds_tolerances": "True", "jacobian_reuse": "steps"}
+    path = tmp_path / "t.csv"
+    with open(path, "w", newline="") as fh:
+        w = csv.DictWriter(fh, wd.COLUMNS)
+        w.writeheader()
+        w.writerow(row)
+    back = wd._table_rows(path)["implicit_K50"]
+    assert back["K"] == 50.0 and back["wall_time"] == 881.6 and back["holds_tolerances"] is True
+    assert back["jacobian_reuse"] == "steps" and back["reason"] == ""
+    assert wd._table_rows(tmp_path / "missing.csv") == {}
