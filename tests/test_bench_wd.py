@@ -33,3 +33,24 @@ def test_earlier_table_rows_read_back_with_their_types(tmp_path):
     assert back["K"] == 50.0 and back["wall_time"] == 881.6 and back["holds_tolerances"] is True
     assert back["jacobian_reuse"] == "steps" and back["reason"] == ""
     assert wd._table_rows(tmp_path / "missing.csv") == {}
+
+
+def test_kept_rows_keep_their_own_explicit_reference():
+    # a row kept from an earlier session was timed on another machine: its speed stays
+    # relative to that session's explicit run; fresh rows use this call's explicit run
+    kept = {"label": "implicit_K10", "integrator": "implicit", "wall_time": 744.0,
+            "explicit_wall_time": 455.0, "speed_vs_explicit": 455.0 / 744.0}
+    explicit = {"label": "explicit", "integrator": "explicit", "wall_time": 1357.0}
+    fresh = {"label": "implicit_K50", "integrator": "implicit", "wall_time": 1834.0}
+    rows = [explicit, kept, fresh]
+    wd._speeds(rows, {"implicit_K10": kept})
+    assert kept["speed_vs_explicit"] == 455.0 / 744.0 and kept["explicit_wall_time"] == 455.0
+    assert fresh["speed_vs_explicit"] == 1357.0 / 1834.0 and fresh["explicit_wall_time"] == 1357.0
+    assert explicit["speed_vs_explicit"] == 1.0
+
+
+def test_table_is_written_whole_and_read_back(tmp_path):
+    path = tmp_path / "wd.csv"
+    wd._write_table(path, [{"label": "explicit", "integrator": "explicit", "wall_time": 1.5}])
+    assert not path.with_suffix(".csv.tmp").exists()
+    assert wd._table_rows(path)["explicit"]["wall_time"] == 1.5

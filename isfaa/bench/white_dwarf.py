@@ -30,7 +30,8 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time", "speed_vs_explicit",
+COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time",
+           "explicit_wall_time", "speed_vs_explicit",
            "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
            "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances", "created")
 
@@ -98,6 +99,29 @@ def _table_rows(path: Path) -> dict[str, dict]:
     return {r["label"]: {k: cell(k, v) for k, v in r.items()} for r in rows}
 
 
+def _speeds(rows: list[dict], earlier: dict[str, dict]) -> None:
+    """speed_vs_explicit = explicit wall / row wall, with ``explicit_wall_time`` the explicit
+    run it refers to: this call's explicit run for rows made here; a kept row keeps the
+    explicit run of its own session (machines differ: the 1e4 explicit run took 455 s on
+    one machine and 1357 s on another), so no row is compared with another machine's."""
+    fresh = [r for r in rows if r is not earlier.get(r["label"])]
+    explicit = next((r for r in fresh if r["label"] == "explicit"), None)
+    for row in fresh:
+        row["explicit_wall_time"] = explicit["wall_time"] if explicit else ""
+        row["speed_vs_explicit"] = explicit["wall_time"] / row["wall_time"] if explicit else ""
+
+
+def _write_table(path: Path, rows: list[dict]) -> None:
+    """Write the CSV atomically (a temporary file renamed over the old table)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".csv.tmp")
+    with open(tmp, "w", newline="") as fh:
+        w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+    os.replace(tmp, path)
+
+
 def _run(label: str, sets: dict) -> dict:
     from ..run.runfile import read_run
     from ..run.runner import plan_run, run_simulation
@@ -136,20 +160,15 @@ def bench_wd_equilibrium() -> None:
               f"rho_c change {row.get('rho_c_max_rel_change', np.nan):.2e}, E_kin/|E_grav| "
               f"{row.get('e_kin_max_over_e_grav', np.nan):.2e}, drift {row.get('energy_drift_over_e_grav', np.nan):.2e}"
               f" -> {'holds' if row['holds_tolerances'] else 'misses'} the tolerances", flush=True)
-    for row in rows:
-        row["speed_vs_explicit"] = rows[0]["wall_time"] / row["wall_time"] if rows[0]["label"] == "explicit" else ""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    with open(RESULTS / "wd_equilibrium.csv", "w", newline="") as fh:
-        w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
-        w.writeheader()
-        w.writerows(rows)
-    explicit = rows[0]["wall_time"]
-    good = [r for r in rows[1:] if r["holds_tolerances"]]
+    _speeds(rows, earlier)
+    _write_table(RESULTS / "wd_equilibrium.csv", rows)
+    good = [r for r in rows if r["integrator"] == "implicit" and r["holds_tolerances"]]
     if good:
         best = max(good, key=lambda r: float(r["K"]))
         print(f"largest K asked that holds the tolerances: {best['K']:g} (held: mean dt "
               f"{best['mean_dt_over_dt_courant']:.1f}, max {best['max_dt_over_dt_courant']:.1f} dt_Courant), wall "
-              f"{best['wall_time']:.1f} s = x{explicit / best['wall_time']:.2f} the explicit speed")
+              f"{best['wall_time']:.1f} s = x{best['speed_vs_explicit'] or float('nan'):.2f} the explicit speed "
+              f"(explicit {best['explicit_wall_time'] or float('nan'):.1f} s)")
     else:
         print("no implicit K held the tolerances")
     plot_runs([r["label"] for r in rows if (RESULTS / "wd" / r["label"] / "run.h5").exists()])
