@@ -95,7 +95,9 @@ def _table_rows(path: Path) -> dict[str, dict]:
     def cell(k, v):
         if k in TEXT_COLUMNS or v == "":
             return v
-        return v == "True" if k == "holds_tolerances" else float(v)
+        if k == "holds_tolerances":
+            return v == "True"
+        return int(float(v)) if k in ("steps", "rejected_steps") else float(v)
     return {r["label"]: {k: cell(k, v) for k, v in r.items()} for r in rows}
 
 
