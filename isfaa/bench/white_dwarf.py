@@ -12,7 +12,8 @@ files and snapshots), ``bench/results/wd_equilibrium.csv`` and the plots
   ISFAA_WD_K=10 ISFAA_WD_PRECONDITIONER=block-jacobi isfaa bench wd_equilibrium
   ISFAA_WD_K=10,100 ISFAA_WD_PRECONDITIONER=block-jacobi,block-sgs isfaa bench wd_equilibrium
   ISFAA_WD_COLLECT=1 ISFAA_WD_K=1,10 isfaa bench wd_equilibrium   # table + plots of runs already made
-                                                                  # (runs not made are left out)
+                                                                  # (rows of runs not here are kept from
+                                                                  # the table, else left out)
 Implicit runs use ``jacobian_reuse`` = ISFAA_WD_REUSE (comma list; default ``steps``: one
 factorisation or block inverse kept across steps while it still contracts; ``step``: a
 fresh one at each step's start) and ``krylov_forcing`` = ISFAA_WD_FORCING (default
@@ -92,13 +93,16 @@ def _table_rows(path: Path) -> dict[str, dict]:
         return {}
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
-    def cell(k, v):
-        if k in TEXT_COLUMNS or v == "":
-            return v
-        if k == "holds_tolerances":
-            return v == "True"
-        return int(float(v)) if k in ("steps", "rejected_steps") else float(v)
-    return {r["label"]: {k: cell(k, v) for k, v in r.items()} for r in rows}
+    return {r["label"]: {k: _cell(k, v) for k, v in r.items()} for r in rows}
+
+
+def _cell(column: str, text: str):
+    """A CSV cell back as the type the table was written from."""
+    if column in TEXT_COLUMNS or text == "":
+        return text
+    if column == "holds_tolerances":
+        return text == "True"
+    return int(float(text)) if column in ("steps", "rejected_steps") else float(text)
 
 
 def _speeds(rows: list[dict], earlier: dict[str, dict]) -> None:

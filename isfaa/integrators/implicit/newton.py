@@ -19,6 +19,9 @@ iterations in ``krylov_exhausted_limit`` consecutive Newton iterations is given 
 with a forcing term that large, inexact Newton converges at best linearly (Eisenstat &
 Walker 1996, SISC 17, 16) and would spend all ``max_iter`` iterations to be rejected anyway
 (measured: 12 x 200 GMRES iterations per rejected K = 100 white-dwarf step at N = 1000).
+With ``rate_abort`` an attempt is also given up once its contraction rate predicts no
+convergence within ``max_iter`` (:func:`hopeless`); an option, since on the 2000-particle
+white dwarf at K = 1000 it once rejected an attempt that would have converged.
 """
 from __future__ import annotations
 
@@ -173,9 +176,10 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
         if not np.isfinite(norm):
             res.reason = "residual not finite"
             break
-        if opts.rate_abort and norm >= opts.tol and it < opts.max_iter and hopeless(res.norms, opts.tol, opts.max_iter - it):
+        left = opts.max_iter - it
+        if opts.rate_abort and norm >= opts.tol and left > 0 and hopeless(res.norms, opts.tol, left):
             res.reason = (f"predicted not to converge: |F| {norm:.2e} falling by {norm / res.norms[-2]:.2f} per "
-                          f"iteration stays above {opts.tol:g} over the {opts.max_iter - it} iterations left")
+                          f"iteration stays above {opts.tol:g} over the {left} iterations left")
             break
     else:
         res.converged = norm < opts.tol
@@ -186,11 +190,12 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
 
 
 def hopeless(norms: list, tol: float, left: int) -> bool:
-    """Whether the last two iterations' contraction rate q = |F_k| / |F_k-1|, kept for the
-    ``left`` iterations still allowed, leaves |F| above ``tol``: |F_k| q^left > tol (the
-    convergence-rate test of simplified Newton in RADAU5, Hairer & Wanner 1996, Solving
-    ODEs II, sec. IV.8, eq. 8.11, on residuals).  Both of the last two rates must predict
-    failure, so one damped iteration before the quadratic phase does not end the attempt."""
+    """Whether a contraction rate q = |F_k| / |F_k-1| kept for the ``left`` iterations still
+    allowed leaves |F| above ``tol``: |F_k| q^left > tol (the convergence-rate test of
+    simplified Newton in RADAU5, Hairer & Wanner 1996, Solving ODEs II, sec. IV.8, on
+    residuals).  Both of the last two rates must predict failure, so one damped iteration
+    before the quadratic phase does not end the attempt, and it is judged from the third
+    iteration on (the first rate is mostly the quality of the predictor's start)."""
     if len(norms) < 4:
         return False
     rates = [norms[-1] / norms[-2], norms[-2] / norms[-3]]
