@@ -169,3 +169,25 @@ def test_run_time_step_control_takes_alpha_and_beta_as_given():
     values = resolve(scene.params, [{"nx": 8, "alpha": 0.7, "beta": 1.3, "courant": 0.25}])
     ctl = make_integrator(scene.build(values), values).control
     assert (ctl.alpha, ctl.beta, ctl.courant, ctl.density_factor) == (0.7, 1.3, 0.25, 0.1)
+
+
+def test_unrelaxed_star_is_an_error_nothing_written(tmp_path, capsys, monkeypatch):
+    """A relaxation that misses relax_tol within its time limit ends the run before anything is
+    written or cached, with a message naming the tolerance and the level reached (exit 1)."""
+    import isfaa.scenes.white_dwarf as wd
+    from isfaa.stars.relax import RelaxResult
+
+    def unrelaxed(physics, domain, particles, eta, iso, opt, log=None):
+        return RelaxResult(particles, 30.0 * opt.t_dyn, 100, 3.2e-6, 14, False)
+
+    from isfaa.stars.cache import cache_dir
+
+    monkeypatch.setattr(wd, "relax_star", unrelaxed)
+    relaxed_models = lambda: sorted(cache_dir().glob("white_dwarf_*.h5"))  # noqa: E731
+    before = relaxed_models()
+    out = tmp_path / "run"
+    code = main(["run", "white_dwarf", "--set", "n=300", "--set", "relax_tol=1e-6", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 1
+    assert "relax_tol" in err and "1e-06" in err and "3.2e-06" in err
+    assert _listing(out) is None and relaxed_models() == before

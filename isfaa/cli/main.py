@@ -8,6 +8,7 @@ import os
 import sys
 from pathlib import Path
 
+EXIT_FAILED = 1     # the run could not be set up (e.g. the star did not relax to relax_tol)
 EXIT_BAD_INPUT = 2
 
 
@@ -132,12 +133,16 @@ def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     from ..params import ParameterError
     from ..run.runner import RunError
+    from ..stars.relax import RelaxationError
 
     try:
         return COMMANDS[args.command](args)
     except (ParameterError, RunError, ValueError, FileNotFoundError) as err:
         print(f"isfaa: error: {err}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    except RelaxationError as err:
+        print(f"isfaa: error: {err}", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

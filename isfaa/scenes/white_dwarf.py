@@ -27,7 +27,7 @@ from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars import cache
 from ..stars.hydrostatic import StarModel, model_of_mass, tabulated_law
 from ..stars.placement import stretched_lattice
-from ..stars.relax import RelaxOptions, relax_star
+from ..stars.relax import RelaxationError, RelaxOptions, relax_star
 from ..units import G_NEWTON, M_SUN
 from .base import Scene, SceneSetup, make_physics
 
@@ -160,8 +160,9 @@ class WhiteDwarf(Scene):
                            force_factor=values["force_factor"])
         res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
         if not res.converged:
-            raise RuntimeError(f"white-dwarf relaxation did not reach E_kin < {values['relax_tol']:g} |E_grav| "
-                               f"in {opt.max_time:g} t_dyn (reached {res.e_kin_ratio:.3g})")
+            raise RelaxationError(f"white-dwarf relaxation did not reach E_kin < {values['relax_tol']:g} |E_grav| "
+                                  f"in {opt.max_time:g} t_dyn (its last probe reached {res.e_kin_ratio:.3g}); "
+                                  f"choose a larger relax_tol (default 1e-4)")
         info = {"relaxed": 1.0, "relax_time": res.time, "relax_steps": float(res.steps),
                 "relax_e_kin_ratio": res.e_kin_ratio, "relax_probes": float(res.probes)}
         cache.save_model(path, res.particles, key, info)

@@ -33,6 +33,10 @@ from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics
 
 
+class RelaxationError(RuntimeError):
+    """The damped relaxation did not reach its tolerance within ``RelaxOptions.max_time``."""
+
+
 @dataclass(frozen=True)
 class RelaxOptions:
     t_dyn: float                  # 1 / sqrt(G rho_mean) of the model (s)
