@@ -50,6 +50,9 @@ WHITE_DWARF_PARAMS = {
                            "<= 1e-3 at the default)", positive=True, maximum=1.5),
     "relax": Param(True, bool, "", "relax the particle star to SPH equilibrium (cached)"),
     "relax_tol": Param(1e-4, float, "", "relaxed when E_kin < relax_tol |E_grav|", positive=True),
+    # not in MODEL_KEYS: a relaxation returns the state of its first passing probe, whatever the limit
+    "relax_max_time": Param(30.0, float, "t_dyn", "give up relaxing (an error) after this much simulated "
+                            "time", positive=True),
     "t_end": Param(15.0, float, "s", "end time (~10 dynamical times at 1.2 Msun)", positive=True),
     "snap_dt": Param(1.5, float, "s", "simulated time between snapshots", positive=True),
     # a star in equilibrium: alpha = 1 on particle noise doubles T_c in ~10 t_dyn (the thermal
@@ -156,13 +159,13 @@ class WhiteDwarf(Scene):
         if not values["relax"]:
             return p, {"relaxed": 0.0}
         iso = lambda rho: spec.eos.energy(rho, spec.temperature)  # noqa: E731
-        opt = RelaxOptions(spec.t_dyn, values["relax_tol"], courant=values["courant"],
-                           force_factor=values["force_factor"])
+        opt = RelaxOptions(spec.t_dyn, values["relax_tol"], max_time=values["relax_max_time"],
+                           courant=values["courant"], force_factor=values["force_factor"])
         res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
         if not res.converged:
             raise RelaxationError(f"white-dwarf relaxation did not reach E_kin < {values['relax_tol']:g} |E_grav| "
                                   f"in {opt.max_time:g} t_dyn (its last probe reached {res.e_kin_ratio:.3g}); "
-                                  f"choose a larger relax_tol (default 1e-4)")
+                                  f"choose a larger relax_tol (default 1e-4) or relax_max_time (default 30)")
         info = {"relaxed": 1.0, "relax_time": res.time, "relax_steps": float(res.steps),
                 "relax_e_kin_ratio": res.e_kin_ratio, "relax_probes": float(res.probes)}
         cache.save_model(path, res.particles, key, info)
