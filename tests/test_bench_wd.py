@@ -54,3 +54,15 @@ def test_table_is_written_whole_and_read_back(tmp_path):
     wd._write_table(path, [{"label": "explicit", "integrator": "explicit", "wall_time": 1.5}])
     assert not path.with_suffix(".csv.tmp").exists()
     assert wd._table_rows(path)["explicit"]["wall_time"] == 1.5
+
+
+def test_a_quieter_model_is_a_separate_set_of_runs(monkeypatch):
+    # runs from another relaxed model (explicit reference included) must not overwrite or mix
+    # with the default model's directories, table and plots
+    monkeypatch.delenv("ISFAA_WD_RELAX_TOL", raising=False)
+    assert "relax_tol" not in wd._settings()[0]
+    assert wd._run_dir("explicit") == wd.RESULTS / "wd" / "explicit"
+    monkeypatch.setenv("ISFAA_WD_RELAX_TOL", "5e-6")
+    assert wd._settings()[0]["relax_tol"] == 5e-6
+    assert wd._run_dir("explicit") == wd.RESULTS / "wd_relax-5e-06" / "explicit"
+    assert wd._model_tag() == "_relax-5e-06"

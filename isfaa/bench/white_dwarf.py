@@ -20,6 +20,10 @@ fresh one at each step's start) and ``krylov_forcing`` = ISFAA_WD_FORCING (defau
 ``constant``).  With several preconditioners or reuse modes (comma lists) the first
 one's runs are ``implicit_K<K>``, the others' ``implicit_K<K>_<preconditioner>`` and
 ``..._reuse-<mode>``.  Collecting checks each run's parameters against the settings asked.
+ISFAA_WD_RELAX_TOL relaxes the star further than the default 1e-4 (a quieter model: at
+N = 2000 the implicit steps held doubled with 5e-6); such a set of runs is kept apart,
+explicit reference included: ``bench/results/wd_relax-<tol>/``, ``wd_equilibrium_relax-<tol>.csv``
+and the plots with the same suffix.
 """
 from __future__ import annotations
 
@@ -31,7 +35,7 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time",
+COLUMNS = ("label", "relax_tol", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time",
            "explicit_wall_time", "speed_vs_explicit",
            "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
            "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances", "created")
@@ -43,7 +47,19 @@ def _settings() -> tuple[dict, list[float]]:
     base = {"n": n, "mass": 1.2, "t_end": float(os.environ.get("ISFAA_WD_T_END", "15")), "snap_dt": 1.5}
     if os.environ.get("ISFAA_WD_GRAVITY"):
         base["gravity"] = os.environ["ISFAA_WD_GRAVITY"]
+    if os.environ.get("ISFAA_WD_RELAX_TOL"):
+        base["relax_tol"] = float(os.environ["ISFAA_WD_RELAX_TOL"])
     return base, ks
+
+
+def _model_tag() -> str:
+    """Suffix of the run directory, table and plots of a non-default model ('' for the default)."""
+    tol = os.environ.get("ISFAA_WD_RELAX_TOL")
+    return f"_relax-{float(tol):g}" if tol else ""
+
+
+def _run_dir(label: str) -> Path:
+    return RESULTS / f"wd{_model_tag()}" / label
 
 
 def _implicit_settings() -> list[tuple[str, dict]]:
@@ -73,6 +89,7 @@ def _row(label: str, rec) -> dict:
            "jacobian_reuse": rec.parameters.get("jacobian_reuse", "") if implicit else "",
            "K": rec.parameters.get("courant_multiple", "") if implicit else "",
            "status": rec.meta["status"], "reason": rec.meta["status_reason"], "created": rec.meta.get("created", ""),
+           "relax_tol": rec.parameters.get("relax_tol", ""),
            **rec.summary}
     if implicit:  # the K actually held (steps are cut where Newton fails) and the GMRES work
         series = rec.arrays()
@@ -132,7 +149,7 @@ def _run(label: str, sets: dict) -> dict:
     from ..run.runfile import read_run
     from ..run.runner import plan_run, run_simulation
 
-    out = RESULTS / "wd" / label
+    out = _run_dir(label)
     if os.environ.get("ISFAA_WD_COLLECT") == "1":  # tabulate a run made earlier (e.g. in parallel)
         rec = read_run(out)
         differ = {k: (rec.parameters.get(k), v) for k, v in sets.items() if rec.parameters.get(k) != v}
@@ -151,9 +168,10 @@ def bench_wd_equilibrium() -> None:
     runs = [("explicit", dict(base))]
     runs += [(f"implicit_K{k:g}{suffix}", {**base, "integrator": "implicit", "courant_multiple": k, **sets})
              for suffix, sets in _implicit_settings() for k in ks]
-    rows, earlier = [], _table_rows(RESULTS / "wd_equilibrium.csv")
+    table = RESULTS / f"wd_equilibrium{_model_tag()}.csv"
+    rows, earlier = [], _table_rows(table)
     for label, sets in runs:
-        if os.environ.get("ISFAA_WD_COLLECT") == "1" and not (RESULTS / "wd" / label / "run.h5").exists():
+        if os.environ.get("ISFAA_WD_COLLECT") == "1" and not (_run_dir(label) / "run.h5").exists():
             if label in earlier:
                 rows.append(earlier[label])
                 print(f"wd {label}: no run here, row kept from the table (run created {earlier[label]['created']})")
@@ -167,7 +185,7 @@ def bench_wd_equilibrium() -> None:
               f"{row.get('e_kin_max_over_e_grav', np.nan):.2e}, drift {row.get('energy_drift_over_e_grav', np.nan):.2e}"
               f" -> {'holds' if row['holds_tolerances'] else 'misses'} the tolerances", flush=True)
     _speeds(rows, earlier)
-    _write_table(RESULTS / "wd_equilibrium.csv", rows)
+    _write_table(table, rows)
     good = [r for r in rows if r["integrator"] == "implicit" and r["holds_tolerances"]]
     if good:
         best = max(good, key=lambda r: float(r["K"]))
@@ -177,7 +195,7 @@ def bench_wd_equilibrium() -> None:
               f"(explicit {best['explicit_wall_time'] or float('nan'):.1f} s)")
     else:
         print("no implicit K held the tolerances")
-    plot_runs([r["label"] for r in rows if (RESULTS / "wd" / r["label"] / "run.h5").exists()])
+    plot_runs([r["label"] for r in rows if (_run_dir(r["label"]) / "run.h5").exists()])
 
 
 def plot_runs(labels: list[str]) -> None:
@@ -192,7 +210,7 @@ def plot_runs(labels: list[str]) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
     fig2, ax2 = plt.subplots(figsize=(7, 3.5))
     for label in labels:
-        s = read_run(RESULTS / "wd" / label).arrays()
+        s = read_run(_run_dir(label)).arrays()
         e_grav0 = abs(s["e_pot"][0])
         axes[0].plot(s["t"], s["e_kin"] / e_grav0, label=label)
         axes[1].plot(s["t"], (s["e_tot"] - s["e_tot"][0]) / e_grav0, label=label)
@@ -206,7 +224,8 @@ def plot_runs(labels: list[str]) -> None:
     ax2.set_xlabel("t [s]")
     ax2.set_ylabel("dt / dt_Courant")
     ax2.legend(fontsize=7)
-    for f, name in ((fig, "wd_energies.png"), (fig2, "wd_timestep.png")):
+    tag = _model_tag()
+    for f, name in ((fig, f"wd_energies{tag}.png"), (fig2, f"wd_timestep{tag}.png")):
         f.tight_layout()
         f.savefig(RESULTS / name, dpi=120)
         plt.close(f)
