@@ -175,12 +175,11 @@ def test_unrelaxed_star_is_an_error_nothing_written(tmp_path, capsys, monkeypatc
     """A relaxation that misses relax_tol within its time limit ends the run before anything is
     written or cached, with a message naming the tolerance and the level reached (exit 1)."""
     import isfaa.scenes.white_dwarf as wd
+    from isfaa.stars.cache import cache_dir
     from isfaa.stars.relax import RelaxResult
 
     def unrelaxed(physics, domain, particles, eta, iso, opt, log=None):
         return RelaxResult(particles, 30.0 * opt.t_dyn, 100, 3.2e-6, 14, False)
-
-    from isfaa.stars.cache import cache_dir
 
     monkeypatch.setattr(wd, "relax_star", unrelaxed)
     relaxed_models = lambda: sorted(cache_dir().glob("white_dwarf_*.h5"))  # noqa: E731

@@ -21,7 +21,8 @@ fresh one at each step's start) and ``krylov_forcing`` = ISFAA_WD_FORCING (defau
 one's runs are ``implicit_K<K>``, the others' ``implicit_K<K>_<preconditioner>`` and
 ``..._reuse-<mode>``.  Collecting checks each run's parameters against the settings asked.
 ISFAA_WD_RELAX_TOL relaxes the star further than the default 1e-4 (a quieter model: at
-N = 2000 the implicit steps held doubled with 5e-6); such a set of runs is kept apart,
+N = 2000 and K = 1000 the implicit run held 93 dt_Courant instead of 47 for its first 7 s
+with 5e-6, and up to 185 with 1e-6); such a set of runs is kept apart,
 explicit reference included: ``bench/results/wd_relax-<tol>/``, ``wd_equilibrium_relax-<tol>.csv``
 and the plots with the same suffix.
 """
@@ -35,8 +36,8 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "relax_tol", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps", "wall_time",
-           "explicit_wall_time", "speed_vs_explicit",
+COLUMNS = ("label", "relax_tol", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps",
+           "wall_time", "explicit_wall_time", "speed_vs_explicit",
            "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
            "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances", "created")
 
