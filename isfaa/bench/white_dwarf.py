@@ -36,10 +36,14 @@ import numpy as np
 
 RESULTS = Path("bench/results")
 TOLERANCES = {"rho_c_max_rel_change": 0.02, "e_kin_max_over_e_grav": 1e-3, "energy_drift_over_e_grav": 1e-3}
-COLUMNS = ("label", "relax_tol", "integrator", "preconditioner", "jacobian_reuse", "K", "status", "reason", "steps",
-           "wall_time", "explicit_wall_time", "speed_vs_explicit",
-           "mean_newton_iterations", "mean_linear_iterations", "rejected_steps", "mean_dt_over_dt_courant",
-           "max_dt_over_dt_courant", *TOLERANCES, "virial_ratio", "holds_tolerances", "created")
+# the table's columns and the type each is read back as (a kept row keeps its types)
+COLUMN_TYPES = {"label": str, "relax_tol": float, "integrator": str, "preconditioner": str, "jacobian_reuse": str,
+                "K": float, "status": str, "reason": str, "steps": int, "wall_time": float,
+                "explicit_wall_time": float, "speed_vs_explicit": float, "mean_newton_iterations": float,
+                "mean_linear_iterations": float, "rejected_steps": int, "mean_dt_over_dt_courant": float,
+                "max_dt_over_dt_courant": float, **{k: float for k in TOLERANCES}, "virial_ratio": float,
+                "holds_tolerances": bool, "created": str}
+COLUMNS = tuple(COLUMN_TYPES)
 
 
 def _settings() -> tuple[dict, list[float]]:
@@ -101,9 +105,6 @@ def _row(label: str, rec) -> dict:
     return row
 
 
-TEXT_COLUMNS = ("label", "integrator", "preconditioner", "jacobian_reuse", "status", "reason", "created")
-
-
 def _table_rows(path: Path) -> dict[str, dict]:
     """The rows of an earlier table by label (numbers as floats, empty cells kept empty):
     what a collection keeps for runs whose directories are not on this machine."""
@@ -115,12 +116,14 @@ def _table_rows(path: Path) -> dict[str, dict]:
 
 
 def _cell(column: str, text: str):
-    """A CSV cell back as the type the table was written from."""
-    if column in TEXT_COLUMNS or text == "":
+    """A CSV cell back as the type the table was written from (``COLUMN_TYPES``; an empty
+    cell stays empty)."""
+    kind = COLUMN_TYPES.get(column, str)
+    if kind is str or text == "":
         return text
-    if column == "holds_tolerances":
+    if kind is bool:
         return text == "True"
-    return int(float(text)) if column in ("steps", "rejected_steps") else float(text)
+    return int(float(text)) if kind is int else float(text)
 
 
 def _speeds(rows: list[dict], earlier: dict[str, dict]) -> None:
