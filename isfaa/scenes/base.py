@@ -74,7 +74,8 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     """Physics object with exactly the named terms switched on.
 
     Gravity is direct summation unless the scene declares the parameters
-    ``gravity`` ("direct" | "tree") and ``opening_angle``."""
+    ``gravity`` ("direct" | "tree") and ``opening_angle``; its Newton-matrix blocks are the
+    neighbour pairs' unless the scene declares ``gravity_jacobian``."""
     kernel = get_kernel(values["kernel"], dim)
     pair_terms = []
     if "continuity" in terms:
@@ -88,5 +89,6 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     gravity = None
     if "gravity" in terms:  # scenes without a ``gravity`` parameter sum directly
         gravity = make_gravity(values.get("gravity", "direct"), kernel, g_const, softening,
-                               values.get("opening_angle", DEFAULT_OPENING_ANGLE))
+                               values.get("opening_angle", DEFAULT_OPENING_ANGLE),
+                               jacobian=values.get("gravity_jacobian", "near"))
     return Physics(kernel, domain.box_lengths(), eos, tuple(pair_terms), gravity, values["grad_h"])

@@ -22,7 +22,7 @@ from ..params import Param, ParameterError
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
 from ..physics.eos.degenerate import DegenerateIdeal
-from ..physics.gravity import DEFAULT_OPENING_ANGLE
+from ..physics.gravity import DEFAULT_OPENING_ANGLE, JACOBIANS
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars import cache
 from ..stars.hydrostatic import StarModel, model_of_mass, tabulated_law
@@ -48,6 +48,11 @@ WHITE_DWARF_PARAMS = {
                      choices=("tree", "direct")),
     "opening_angle": Param(DEFAULT_OPENING_ANGLE, float, "", "tree opening angle (rms force error "
                            "<= 1e-3 at the default)", positive=True, maximum=1.5),
+    # not in MODEL_KEYS: only the implicit Newton matrix reads it
+    "gravity_jacobian": Param("spherical", str, "", "gravity blocks of the implicit Newton matrix: neighbour "
+                              "pairs only (near), or also the far field of a spherical star on each particle "
+                              "(spherical)",
+                              choices=JACOBIANS),
     "relax": Param(True, bool, "", "relax the particle star to SPH equilibrium (cached)"),
     "relax_tol": Param(1e-4, float, "", "relaxed when E_kin < relax_tol |E_grav|", positive=True),
     # not in MODEL_KEYS: a relaxation returns the state of its first passing probe, whatever the limit

@@ -7,53 +7,16 @@ momentum is conserved to round-off.  E_pot = 1/2 sum_i m_i phi_i.
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba as nb
 import numpy as np
 
 from ...kernels.kernel import Kernel
 from ...neighbours.geometry import min_image
+from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
-
-
-@nb.njit(cache=True, inline="always")
-def _lookup(table, q, q_max):
-    x = q / q_max * (table.size - 1)
-    k = min(int(x), table.size - 2)
-    t = x - k
-    return table[k] * (1.0 - t) + table[k + 1] * t
-
-
-@nb.njit(cache=True, inline="always")
-def _lookup_hermite(table, slope, q, q_max):
-    step = q_max / (table.size - 1)
-    x = q / step
-    k = min(int(x), table.size - 2)
-    t = x - k
-    t2 = t * t
-    t3 = t2 * t
-    return ((2 * t3 - 3 * t2 + 1) * table[k] + (t3 - 2 * t2 + t) * step * slope[k]
-            + (-2 * t3 + 3 * t2) * table[k + 1] + (t3 - t2) * step * slope[k + 1])
-
-
-@nb.njit(cache=True, inline="always")
-def softened_pair(r2, e, dim, force_tab, pot_tab, pot_slope, q_max):
-    """Softened pair factors ``(f, p)`` at squared separation ``r2`` and softening ``e``:
-    a_i -= G m_j f dx_ij and phi_i += G m_j p.  3D: f = 1/r^3, p = -1/r for q = r/e >= q_max,
-    else f = [M(q)/q^3]/e^3, p = -Phi(q)/e.  2D: f = 2/r^2, p = 2 ln r, else
-    f = 2 [M(q)/q^2]/e^2, p = 2 (ln e + Psi(q)).  Shared by every gravity solver."""
-    r = np.sqrt(r2)
-    q = r / e
-    if dim == 3:
-        if q >= q_max:
-            return 1.0 / (r2 * r), -1.0 / r
-        return (_lookup(force_tab, q, q_max) / (e * e * e),
-                -_lookup_hermite(pot_tab, pot_slope, q, q_max) / e)
-    if q >= q_max:
-        return 2.0 / r2, 2.0 * np.log(r)
-    return (2.0 * _lookup(force_tab, q, q_max) / (e * e),
-            2.0 * (np.log(e) + _lookup_hermite(pot_tab, pot_slope, q, q_max)))
+from .tidal import add_spherical_far_field, direct_tidal, neighbour_accelerations, neighbour_tidal
 
 
 @nb.njit(cache=True, parallel=True)
@@ -89,13 +52,6 @@ def direct_sum(pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, 
     return direct_sum_at(targets, pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, q_max)
 
 
-@nb.njit(cache=True, inline="always")
-def _slope(table, q, q_max):
-    step = q_max / (table.size - 1)
-    k = min(int(q / step), table.size - 2)
-    return (table[k + 1] - table[k]) / step
-
-
 @nb.njit(cache=True, parallel=True)
 def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_const, force_tab, q_max,
                         dxdv, blocks, diag_slot, pair_slot):
@@ -119,18 +75,7 @@ def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_
             r = np.sqrt(r2)
             ep = 0.5 * (eps[i] + eps[j])
             q = r / ep
-            if dim == 3:
-                if q >= q_max:
-                    phi, phi_r = 1.0 / (r2 * r), -3.0 / (r2 * r2)
-                else:
-                    phi = _lookup(force_tab, q, q_max) / ep**3
-                    phi_r = _slope(force_tab, q, q_max) / ep**4
-            else:
-                if q >= q_max:
-                    phi, phi_r = 2.0 / r2, -4.0 / (r2 * r)
-                else:
-                    phi = 2.0 * _lookup(force_tab, q, q_max) / ep**2
-                    phi_r = 2.0 * _slope(force_tab, q, q_max) / ep**3
+            phi, phi_r = pair_force_derivatives(r, r2, ep, dim, force_tab, q_max)
             c = g_const * mass[j] * dxdv
             cr = phi_r / r if r > 0 else 0.0
             sj = pair_slot[e]
@@ -147,24 +92,37 @@ def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_
                     blocks[sj, a, ir] += ce * deps_drho[j] * dx[a]
 
 
+JACOBIANS = ("near", "spherical")  # gravity blocks of the Newton matrix (SoftenedGravity.add_jacobian)
+
+
 @dataclass(frozen=True)
 class SoftenedGravity(ABC):
     """What every gravity solver shares: the softening convention, ``add`` and the
     near-field Jacobian.  Subclasses provide ``accelerations(pos, mass, eps, periods)``.
 
     ``softening``: None = adaptive (eps_i = h_i, kernel-consistent), else a fixed length.
+    ``jacobian``: the Newton matrix's gravity blocks, ``"near"`` (neighbour-list pairs) or
+    ``"spherical"`` (also a spherical far field on each particle's own block).
     """
 
     kernel: Kernel
     g_const: float = 1.0
     softening: float | None = None
+    jacobian: str = field(default="near", kw_only=True)
 
     def __post_init__(self) -> None:
         softening_table(self.kernel)  # validates the dimension, builds the table once
+        if self.jacobian not in JACOBIANS:
+            raise ValueError(f"unknown gravity Jacobian {self.jacobian!r}; allowed: "
+                             f"{', '.join(repr(j) for j in JACOBIANS)}")
 
     @abstractmethod
     def accelerations(self, pos, mass, eps, periods):
         """(acc, phi) of every particle for softening lengths ``eps``."""
+
+    @abstractmethod
+    def tidal_tensors(self, ctx, eps) -> np.ndarray:
+        """d a_i / d x_i (n, dim, dim) with every other particle fixed (``tidal.py``)."""
 
     def softening_lengths(self, p) -> np.ndarray:
         """eps_i per particle: h_i (adaptive) or the fixed length."""
@@ -173,28 +131,43 @@ class SoftenedGravity(ABC):
     def add(self, ctx, rates) -> None:
         """Add the accelerations and set the potential; with ``ctx.gravity_plan`` (a walk
         frozen over an implicit step, ``TreeGravity.freeze``) from that plan."""
-        p = ctx.particles
-        plan = getattr(ctx, "gravity_plan", None)
-        if plan is not None and plan.n == p.n:
-            acc, phi = self.frozen_accelerations(plan, p.pos, p.mass, self.softening_lengths(p))
-        else:
-            acc, phi = self.accelerations(p.pos, p.mass, self.softening_lengths(p), ctx.periods)
+        acc, phi = self._pull(ctx, self.softening_lengths(ctx.particles))
         rates.acc += acc
         rates.potential[:] = phi
 
+    def _pull(self, ctx, eps):
+        p = ctx.particles
+        plan = getattr(ctx, "gravity_plan", None)
+        if plan is not None and plan.n == p.n:
+            return self.frozen_accelerations(plan, p.pos, p.mass, eps)
+        return self.accelerations(p.pos, p.mass, eps, ctx.periods)
+
     def add_jacobian(self, ctx, jac, dxdv: float) -> None:
-        """Near-field blocks only (pairs inside the kernel support), including the softening's
-        dependence on rho where e = h(rho) (``ctx.h_from_rho``); the far field is left to
-        the residual (inexact Newton) or to the Newton-Krylov solver."""
+        """Blocks of the pairs of the neighbour list, including the softening's dependence on
+        rho where e = h(rho) (``ctx.h_from_rho``); with ``jacobian="spherical"`` also each
+        particle's own block of the far field (everything outside its list) as that of a
+        spherical mass distribution about the centre of mass (``tidal.py``: without it, the
+        rotations of a star's shells are growing modes of the matrix).  The far pair blocks
+        are left to the residual (inexact Newton) or to the Newton-Krylov solver."""
         p = ctx.particles
         tab = softening_table(self.kernel)
+        eps = self.softening_lengths(p)
         if self.softening is None and ctx.h_from_rho:
             deps_drho = -p.h / (p.dim * p.rho)
         else:
             deps_drho = np.zeros(p.n)
-        near_field_jacobian(p.pos, p.mass, self.softening_lengths(p), deps_drho, ctx.offsets, ctx.indices,
+        near_field_jacobian(p.pos, p.mass, eps, deps_drho, ctx.offsets, ctx.indices,
                             ctx.periods, self.g_const, tab.force, tab.q_max, dxdv, jac.blocks,
                             jac.diag_slot, jac.pair_slot)
+        if self.jacobian == "spherical":
+            if np.any(np.asarray(ctx.periods) != 0.0):
+                raise ValueError("gravity_jacobian 'spherical' needs open boundaries (a star), not periodic axes")
+            near = (ctx.particles.pos, p.mass, eps, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
+                    tab.force, tab.q_max)
+            tidal_far = self.tidal_tensors(ctx, eps) - neighbour_tidal(*near)
+            acc_far = self._pull(ctx, eps)[0] - neighbour_accelerations(*near)
+            centre = np.average(p.pos, axis=0, weights=p.mass)
+            add_spherical_far_field(p.pos, centre, tidal_far, acc_far, dxdv, jac.blocks, jac.diag_slot)
 
 
 @dataclass(frozen=True)
@@ -212,6 +185,11 @@ class DirectGravity(SoftenedGravity):
         tab = softening_table(self.kernel)
         return direct_sum(pos, mass, eps, periods, self.g_const, tab.force, tab.potential,
                           tab.potential_slope, tab.q_max)
+
+    def tidal_tensors(self, ctx, eps) -> np.ndarray:
+        """d a_i / d x_i over every pair, O(N^2)."""
+        p, tab = ctx.particles, softening_table(self.kernel)
+        return direct_tidal(p.pos, p.mass, eps, ctx.periods, self.g_const, tab.force, tab.q_max)
 
     def accelerations_at(self, targets, pos, mass, eps, periods):
         """(acc, phi) at the particles ``targets`` only (reference values for a subsample)."""

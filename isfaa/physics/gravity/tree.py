@@ -33,6 +33,7 @@ import numpy as np
 from .direct import SoftenedGravity
 from .softening import softening_table
 from .tree_build import Octree, build_octree
+from .tidal import frozen_tidal
 from .tree_plan import TreePlan, frozen_moments, frozen_walk, record_plan
 from .tree_walk import group_walk, target_groups, tree_walk
 
@@ -125,3 +126,16 @@ class TreeGravity(SoftenedGravity):
             return frozen_walk(spos, smass, seps, plan.order, nodes, plan.start, plan.end, plan.groups, plan.offsets,
                                plan.node, plan.kind, self.g_const, tab.force, tab.potential,
                                tab.potential_slope, tab.q_max)
+
+    def tidal_tensors(self, ctx, eps) -> np.ndarray:
+        """d a_i / d x_i from the step's frozen walk (a fresh one where there is none):
+        monopoles of the accepted nodes, the softened pair law for opened leaves."""
+        p = ctx.particles
+        plan = getattr(ctx, "gravity_plan", None)
+        if plan is None or plan.n != p.n:
+            plan = self.freeze(p.pos, p.mass, eps)
+        spos, smass, seps, nodes = frozen_moments(plan, np.asarray(p.pos), np.asarray(p.mass), np.asarray(eps),
+                                                  self.opening_angle)
+        tab = softening_table(self.kernel)
+        return frozen_tidal(spos, smass, seps, plan.order, nodes, plan.start, plan.end, plan.groups, plan.offsets,
+                            plan.node, plan.kind, self.g_const, tab.force, tab.q_max)

@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from .direct import softened_pair
+from .pair_law import softened_pair
 from .tree_build import (NODE_COM, NODE_EPS_MAX, NODE_HI, NODE_LO, NODE_MASS, NODE_Q,
                          NODE_ROPEN2)
 

@@ -1,0 +1,175 @@
+"""The far field's share of each particle's own block in the implicit Newton matrix.
+
+The sparse Jacobian holds gravity's blocks for the pairs of the SPH neighbour list only
+(``direct.near_field_jacobian``).  What it misses matters at long steps: a rigid rotation
+dx_i = w x (x_i - c) turns every pull with it, d a_i = w x a_i, but in a star the near field
+carries almost none of the pull (0.999 of it is far, in the lattice ball of the tests), while
+the pressure blocks turn the whole pressure force, which balances the whole pull.  So the
+rotations of a star's shells are growing modes of the near-field matrix, with rate
+lambda = theta dt g^far / r, and the Newton matrix I - theta dt D has eigenvalues
+1 - (theta dt)^2 g^far / r for them.  Measured on the relaxed 1e4-particle white dwarf (quiet
+model, t = 7.5 s, a 0.375 s step): the three largest real eigenvalues of the near-field D,
+3.22-3.24 /s, are tangential flows of the inner 0.06-0.47 R (no radial part), on which the
+exact (finite-difference) Jacobian has Rayleigh quotients of -0.24 /s; they would make the
+matrix singular at dt ~ 0.48 s.
+
+``add_spherical_far_field`` adds, on particle i's own block, the far field of a spherical mass
+distribution about the centre of mass: across r, -(g_i^far / r_i) (I - n n^T), which turns
+w x a_i^far with any rotation about the centre; along r, n^T T_i^far n, particle i moving
+through the far field held still.  T_i^far and a_i^far are the tidal tensor and the pull of
+everything outside i's list:
+    T_i = -G sum_j m_j [Phi I + (Phi_r / r) r_ij r_ij^T]   (Phi = 1/r^3 for point masses)
+by the step's frozen tree walk (``tree_plan``: monopoles of accepted nodes, the softened pair
+law for opened leaves) or direct summation, less the neighbour pairs.  On those rotation
+modes the Rayleigh quotients become -0.53 /s (the tidal tensor alone, without the spherical
+tangential part, gives 2.66 /s: most of the far pull comes from mass the tensor cancels).
+It is a Newton-matrix approximation only: the residual, and so the solution, is unchanged.
+"""
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ...neighbours.geometry import min_image
+from .pair_law import pair_force_derivatives
+from .tree_build import NODE_COM, NODE_MASS
+from .tree_plan import MULTIPOLE
+
+
+@nb.njit(cache=True, inline="always")
+def _add_pair_tidal(out, i, dx, r2, m, ep, dim, force_tab, q_max, sign):
+    """out[i] += sign * (-m) [Phi I + Phi_r / r dx dx^T] (the factor G is applied by the caller)."""
+    r = np.sqrt(r2)
+    phi, phi_r = pair_force_derivatives(r, r2, ep, dim, force_tab, q_max)
+    cr = phi_r / r
+    for a in range(dim):
+        for b in range(dim):
+            out[i, a, b] -= sign * m * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
+
+
+@nb.njit(cache=True, parallel=True)
+def neighbour_tidal(pos, mass, eps, offsets, indices, periods, g_const, force_tab, q_max):
+    """T_i over the pairs of the neighbour list (what the near-field Jacobian holds)."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim, dim))
+    for i in nb.prange(n):
+        dx = np.empty(dim)
+        for e in range(offsets[i], offsets[i + 1]):
+            j = indices[e]
+            r2 = 0.0
+            for a in range(dim):
+                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
+                r2 += dx[a] * dx[a]
+            if r2 > 0.0:
+                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max, 1.0)
+    return out * g_const
+
+
+@nb.njit(cache=True, parallel=True)
+def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
+    """T_i over every pair (direct summation, nearest image), O(N^2)."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim, dim))
+    for i in nb.prange(n):
+        dx = np.empty(dim)
+        for j in range(n):
+            if j == i:
+                continue
+            r2 = 0.0
+            for a in range(dim):
+                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
+                r2 += dx[a] * dx[a]
+            if r2 > 0.0:
+                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max, 1.0)
+    return out * g_const
+
+
+@nb.njit(cache=True, parallel=True)
+def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node, kind, g_const, force_tab, q_max):
+    """T_i from a frozen tree walk (sorted inputs as ``tree_plan.frozen_walk``; result in the
+    original order): monopole of each accepted node, the softened pair law for opened leaves."""
+    n = pos.shape[0]
+    out = np.zeros((n, 3, 3))
+    n_groups = groups.size - 1
+    for g in nb.prange(n_groups):
+        dx = np.empty(3)
+        for t in range(groups[g], groups[g + 1]):
+            i = order[t]
+            for e in range(offsets[g], offsets[g + 1]):
+                k = node[e]
+                if kind[e] == MULTIPOLE:
+                    r2 = 0.0
+                    for a in range(3):
+                        dx[a] = pos[t, a] - nodes[k, NODE_COM + a]
+                        r2 += dx[a] * dx[a]
+                    r = np.sqrt(r2)
+                    inv3 = 1.0 / (r2 * r)
+                    inv5 = inv3 / r2
+                    mk = nodes[k, NODE_MASS]
+                    for a in range(3):
+                        for b in range(3):
+                            out[i, a, b] -= mk * ((inv3 if a == b else 0.0) - 3.0 * inv5 * dx[a] * dx[b])
+                else:
+                    for j in range(start[k], end[k]):
+                        if j == t:
+                            continue
+                        r2 = 0.0
+                        for a in range(3):
+                            dx[a] = pos[t, a] - pos[j, a]
+                            r2 += dx[a] * dx[a]
+                        if r2 > 0.0:
+                            _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[t] + eps[j]), 3, force_tab, q_max,
+                                            1.0)
+    return out * g_const
+
+
+@nb.njit(cache=True, parallel=True)
+def neighbour_accelerations(pos, mass, eps, offsets, indices, periods, g_const, force_tab, q_max):
+    """a_i over the pairs of the neighbour list (the near field's share of the pull)."""
+    n, dim = pos.shape
+    out = np.zeros((n, dim))
+    for i in nb.prange(n):
+        dx = np.empty(dim)
+        for e in range(offsets[i], offsets[i + 1]):
+            j = indices[e]
+            r2 = 0.0
+            for a in range(dim):
+                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
+                r2 += dx[a] * dx[a]
+            if r2 > 0.0:
+                phi, _ = pair_force_derivatives(np.sqrt(r2), r2, 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
+                for a in range(dim):
+                    out[i, a] -= mass[j] * phi * dx[a]
+    return out * g_const
+
+
+@nb.njit(cache=True, parallel=True)
+def add_spherical_far_field(pos, centre, tidal_far, acc_far, dxdv, blocks, diag_slot):
+    """d a_i / d v_i += dxdv C_i, C_i = (n^T T_i^far n) n n^T - (g_i^far / r_i) (I - n n^T),
+    n = (x_i - centre) / r_i, g^far = -a^far . n: the far field of a spherical mass
+    distribution about ``centre`` that turns with any rotation about it (tangential part) and
+    holds still while particle i moves radially through it (radial part)."""
+    n_part, dim = pos.shape
+    for i in nb.prange(n_part):
+        nrm = np.empty(dim)
+        r2 = 0.0
+        for a in range(dim):
+            nrm[a] = pos[i, a] - centre[a]
+            r2 += nrm[a] * nrm[a]
+        if r2 == 0.0:
+            continue
+        r = np.sqrt(r2)
+        for a in range(dim):
+            nrm[a] /= r
+        radial = 0.0
+        g_far = 0.0
+        for a in range(dim):
+            g_far -= acc_far[i, a] * nrm[a]
+            for b in range(dim):
+                radial += nrm[a] * tidal_far[i, a, b] * nrm[b]
+        tangential = -g_far / r
+        d = diag_slot[i]
+        for a in range(dim):
+            for b in range(dim):
+                nn = nrm[a] * nrm[b]
+                blocks[d, a, b] += dxdv * (radial * nn + tangential * ((1.0 if a == b else 0.0) - nn))
