@@ -189,6 +189,9 @@ def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path)
     # balances E_grav (virial) to the discretisation error of ~60-neighbour SPH (a few %)
     assert 0.8 < s["radius_99"] / s["model_radius"] < 1.0
     assert abs(s["virial_ratio"] - 1.0) < 0.05
+    # the pairing diagnostic of the model and of the final state (isfaa/stars/pairing.py)
+    for when in ("initial", "final"):
+        assert 0.0 < s[f"nn_q_median_{when}"] < 2.0 and 0.0 <= s[f"paired_fraction_{when}"] <= 1.0
     # the relaxed model is cached: a second build is read back, not relaxed again
     from isfaa.params import resolve
     from isfaa.scenes import get_scene

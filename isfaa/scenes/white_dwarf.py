@@ -26,6 +26,7 @@ from ..physics.gravity import DEFAULT_OPENING_ANGLE, JACOBIANS
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars import cache
 from ..stars.hydrostatic import StarModel, model_of_mass, tabulated_law
+from ..stars.pairing import pairing_summary
 from ..stars.placement import stretched_lattice
 from ..stars.relax import RelaxationError, RelaxOptions, relax_star
 from ..units import G_NEWTON, M_SUN
@@ -152,7 +153,9 @@ class WhiteDwarf(Scene):
         domain = Domain.open(3, spec.model.radius)
         physics = make_physics(values, 3, domain, self.physics_terms, spec.eos, G_NEWTON, values["softening"])
         particles, info = self.initial_particles(values, spec, physics, domain)
-        return SceneSetup(particles, domain, physics, SnapshotUnits.cgs(), data={"spec": spec, "relax": info})
+        pairing = pairing_summary(particles.pos, particles.h)  # of the model, before any step
+        return SceneSetup(particles, domain, physics, SnapshotUnits.cgs(),
+                          data={"spec": spec, "relax": info, "pairing": pairing})
 
     def initial_particles(self, values, spec: StarSpec, physics, domain) -> tuple[ParticleSet, dict]:
         key = {k: values[k] for k in MODEL_KEYS}
@@ -220,4 +223,6 @@ class WhiteDwarf(Scene):
         if "T_c" in series:
             out["T_c_initial"], out["T_c_final"] = float(series["T_c"][0]), float(series["T_c"][-1])
         out.update({f"relax_{k}" if not k.startswith("relax") else k: v for k, v in setup.data["relax"].items()})
+        out.update({f"{k}_initial": v for k, v in setup.data["pairing"].items()})
+        out.update({f"{k}_final": v for k, v in pairing_summary(p.pos, p.h).items()})
         return out
