@@ -14,7 +14,7 @@ from isfaa.physics.gravity import JACOBIANS, DirectGravity, TreeGravity, make_gr
 from isfaa.physics.jacobian import BlockJacobian
 from isfaa.timing import Timers
 from isfaa.physics.gravity.softening import softening_table
-from isfaa.physics.gravity.tidal import direct_tidal, neighbour_tidal
+from isfaa.physics.gravity.tidal import direct_tidal
 
 KERNEL = get_kernel("cubic_spline", 3)
 G = 1.3

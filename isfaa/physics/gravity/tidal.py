@@ -37,14 +37,14 @@ from .tree_plan import MULTIPOLE
 
 
 @nb.njit(cache=True, inline="always")
-def _add_pair_tidal(out, i, dx, r2, m, ep, dim, force_tab, q_max, sign):
-    """out[i] += sign * (-m) [Phi I + Phi_r / r dx dx^T] (the factor G is applied by the caller)."""
+def _add_pair_tidal(out, i, dx, r2, m, ep, dim, force_tab, q_max):
+    """out[i] += -m [Phi I + Phi_r / r dx dx^T] (the factor G is applied by the caller)."""
     r = np.sqrt(r2)
     phi, phi_r = pair_force_derivatives(r, r2, ep, dim, force_tab, q_max)
     cr = phi_r / r
     for a in range(dim):
         for b in range(dim):
-            out[i, a, b] -= sign * m * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
+            out[i, a, b] -= m * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
 
 
 @nb.njit(cache=True, parallel=True)
@@ -61,7 +61,7 @@ def neighbour_tidal(pos, mass, eps, offsets, indices, periods, g_const, force_ta
                 dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
                 r2 += dx[a] * dx[a]
             if r2 > 0.0:
-                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max, 1.0)
+                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
     return out * g_const
 
 
@@ -80,7 +80,7 @@ def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
                 dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
                 r2 += dx[a] * dx[a]
             if r2 > 0.0:
-                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max, 1.0)
+                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
     return out * g_const
 
 
@@ -118,8 +118,7 @@ def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node
                             dx[a] = pos[t, a] - pos[j, a]
                             r2 += dx[a] * dx[a]
                         if r2 > 0.0:
-                            _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[t] + eps[j]), 3, force_tab, q_max,
-                                            1.0)
+                            _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[t] + eps[j]), 3, force_tab, q_max)
     return out * g_const
 
 
