@@ -194,7 +194,9 @@ def test_kill_and_resume_mini_campaign(tmp_path):
     proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        deadline = time.monotonic() + 150
+        # a wall-clock guard, not a measurement: the first job compiles the numba kernels
+        # (cold cache), which took > 150 s on one loaded core (CI, 2026-12-17)
+        deadline = time.monotonic() + 600
         while time.monotonic() < deadline and proc.poll() is None:
             seen = _statuses(results, runs)
             if any(s == "finished" for s, _ in seen.values()) and any(s == "running" for s, _ in seen.values()):
