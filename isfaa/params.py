@@ -83,8 +83,10 @@ COMMON = {
                     choices=("direct", "newton-krylov")),
     "preconditioner": Param("pardiso", str, "", "Newton-Krylov preconditioner: PARDISO factorisation of the "
                             "sparse Jacobian, its per-particle diagonal blocks (block-jacobi: cheap, for K ~ 10), "
-                            "or symmetric block Gauss-Seidel over the Morton order (block-sgs: block Jacobi's "
-                            "set-up, couples neighbours)", choices=("pardiso", "block-jacobi", "block-sgs")),
+                            "symmetric block Gauss-Seidel over the Morton order (block-sgs: block Jacobi's "
+                            "set-up, couples neighbours), or aggregation multigrid with block-SGS smoothing "
+                            "(block-amg: couples the whole star, for K >> 10)",
+                            choices=("pardiso", "block-jacobi", "block-sgs", "block-amg")),
     "krylov_maxiter": Param(60, int, "", "Newton-Krylov: GMRES iterations per Newton iteration", minimum=1),
     "krylov_forcing": Param("constant", str, "", "Newton-Krylov: GMRES tolerance per Newton iteration, "
                             "constant 1e-3 or Eisenstat-Walker (loose far from the root, 0.1 down to 1e-3)",

@@ -93,4 +93,70 @@ def test_krylov_only_preconditioners_need_newton_krylov():
 
     with pytest.raises(ValueError, match="block-sgs"):
         NewtonOptions(preconditioner="block-sgs")
+    with pytest.raises(ValueError, match="block-amg"):
+        NewtonOptions(preconditioner="block-amg")
     assert NewtonOptions(solver="newton-krylov", preconditioner="block-sgs").preconditioner == "block-sgs"
+
+
+def test_aggregation_coarse_matrix_is_the_galerkin_product():
+    # the coarse level of block-amg must be P^T A P for P the piecewise-constant prolongation
+    # of aggregates of `ratio` consecutive particles (one column per aggregate and unknown)
+    from isfaa.integrators.implicit.multigrid import AggregationMultigrid, _dense
+
+    a, nvar = _block_matrix(n=40)
+    pre = AggregationMultigrid(Timers(), nvar, ratio=4, coarse_nodes=3)
+    pre.factorize(a, object())
+    assert pre.level_sizes == [40, 10, 3]
+    n = a.shape[0] // nvar
+    p = np.zeros((n * nvar, (n // 4) * nvar))
+    for i in range(n):
+        for c in range(nvar):
+            p[i * nvar + c, (i // 4) * nvar + c] = 1.0
+    galerkin = p.T @ a.toarray() @ p
+    assert np.allclose(_dense(pre.levels[1][0], nvar), galerkin, rtol=0, atol=1e-13 * np.abs(galerkin).max())
+
+
+def _lattice_block_laplacian(coupling, m=12, nvar=5, seed=5):
+    """I + c L (x) B on a jittered 12^3 lattice in Morton order, each point joined to those
+    within 1.6 spacings (~15 neighbours), B = I + dense noise of 0.05: the 3D form of
+    ``_shifted_block_laplacian``, whose condition number grows like c."""
+    from isfaa.neighbours.cell_list import build_neighbour_list
+    from isfaa.particles.morton import morton_order
+
+    rng = np.random.default_rng(seed)
+    g = np.arange(m, dtype=float)
+    pos = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    pos = pos + 0.1 * rng.normal(size=pos.shape)
+    pos = pos[morton_order(pos)]
+    n = len(pos)
+    nl = build_neighbour_list(pos, np.full(n, 0.8), np.zeros(3), pos.min(axis=0) - 1.0, sort_rows=True)
+    jac = BlockJacobian.from_pairs(nl.offsets, nl.indices, nvar)
+    for i in range(n):
+        for e in range(nl.offsets[i], nl.offsets[i + 1]):
+            b = np.eye(nvar) + 0.05 * rng.normal(size=(nvar, nvar))
+            jac.blocks[jac.pair_slot[e]] = coupling * b
+            jac.blocks[jac.diag_slot[i]] -= coupling * b
+    return jac.newton_matrix(1.0), nvar
+
+
+def test_block_amg_iterations_do_not_grow_with_the_coupling():
+    # The point of the coarse levels: a one-level sweep's GMRES count grows with the
+    # coupling c (the sound-crossing K of a step), multigrid's stays flat.  Measured (GMRES
+    # to 1e-8, restart 300): block SGS 34, 51, 62 at c = 10, 100, 1000; block AMG 11, 11,
+    # 10.  Asserted: AMG within 16 at every c and below half of SGS at c >= 100.
+    counts = {}
+    for c in (10.0, 100.0, 1000.0):
+        a, nvar = _lattice_block_laplacian(c)
+        b = np.random.default_rng(1).normal(size=a.shape[0])
+        for kind in ("block-sgs", "block-amg"):
+            pre = make_linear_solver(Timers(), kind, nvar)
+            pre.factorize(a, object())
+            hist = []
+            x, _ = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=300,
+                              maxiter=1, callback=hist.append, callback_type="pr_norm")
+            assert np.linalg.norm(a @ x - b) < 1e-6 * np.linalg.norm(b)
+            counts[kind, c] = len(hist)
+    for c in (10.0, 100.0, 1000.0):
+        assert counts["block-amg", c] <= 16
+    for c in (100.0, 1000.0):
+        assert counts["block-amg", c] < 0.5 * counts["block-sgs", c]

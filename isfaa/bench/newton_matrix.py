@@ -9,8 +9,8 @@ derivatives, near-field gravity).  Per K this measures
 * the relative error |A v - J v| / |J v| for random velocities, the homologous radial
   velocity field v = r / R, random u and random rho perturbations (scaled unknowns);
 * GMRES iterations on the FD operator J to relative residuals 1e-1 and 1e-3 (restart 200),
-  preconditioned by block-Jacobi, block symmetric Gauss-Seidel and PARDISO's factorisation
-  of A: what one Newton
+  preconditioned by block-Jacobi, block symmetric Gauss-Seidel, PARDISO's factorisation
+  of A and aggregation multigrid on A (``multigrid.py``): what one Newton
   iteration costs at that K;
 * with ISFAA_NM_EIG=1 (dense, N <= ~1500): the eigenvalue of smallest modulus and the most
   negative real eigenvalue of J and of A.  A negative real eigenvalue of I - theta dt D
@@ -18,6 +18,8 @@ derivatives, near-field gravity).  Per K this measures
 
   isfaa bench newton_matrix                  # N = 1000, K = 10, 100
   ISFAA_NM_N=2000 ISFAA_NM_K=10,50 ISFAA_NM_KERNEL=wendland_c2 ISFAA_NM_EIG=1 isfaa bench newton_matrix
+  ISFAA_NM_PRECOND=sgs,amg ...               # only these preconditioners (bj, sgs, pardiso, amg)
+  ISFAA_NM_RELAX_TOL=5e-6 ...                # the model's relax_tol (default: the scene's)
 
 Writes ``bench/results/newton_matrix.csv`` (``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL).
 """
@@ -33,8 +35,10 @@ import scipy.sparse.linalg as spla
 RESULTS = Path("bench/results")
 COLUMNS = ("n", "kernel", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
            "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
+           "gmres_amg_1e-1", "gmres_amg_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
+PRECONDITIONERS = (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso"), ("amg", "block-amg"))
 
 
 def _step_system(integ, state, dt):
@@ -126,7 +130,10 @@ def bench_newton_matrix() -> None:
     sets = {"n": n, "integrator": "implicit", "solver": "newton-krylov"}
     if os.environ.get("ISFAA_NM_KERNEL"):
         sets["kernel"] = os.environ["ISFAA_NM_KERNEL"]
+    if os.environ.get("ISFAA_NM_RELAX_TOL"):
+        sets["relax_tol"] = float(os.environ["ISFAA_NM_RELAX_TOL"])
     eig = os.environ.get("ISFAA_NM_EIG", "") == "1"
+    labels = os.environ.get("ISFAA_NM_PRECOND", "bj,sgs,pardiso,amg").split(",")
     rows = []
     for k in ks:
         job = plan_run("white_dwarf", [{**sets, "courant_multiple": k}], RESULTS / "newton_matrix_run", force=True)
@@ -136,7 +143,10 @@ def bench_newton_matrix() -> None:
         row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}
         row.update(_probe_errors(residual, a, y, scale, state.particles, np.random.default_rng(1)))
         matvec = fd_matvec(residual, y, f, scale)
-        for label, kind in (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso")):
+        for label, kind in PRECONDITIONERS:
+            if label not in labels:
+                row[f"gmres_{label}_1e-1"] = row[f"gmres_{label}_1e-3"] = float("nan")
+                continue
             solver = make_linear_solver(Timers(), kind, a.shape[0] // n)
             solver.factorize(a, jac)
             m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
@@ -149,7 +159,8 @@ def bench_newton_matrix() -> None:
               f"random rho {row['err_random_rho']:.1e}; GMRES to 1e-1/1e-3: block-Jacobi "
               f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, block SGS {row['gmres_sgs_1e-1']:g}/"
               f"{row['gmres_sgs_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
-              f"{row['gmres_pardiso_1e-3']:g} (nan: not within {GMRES_RESTART})"
+              f"{row['gmres_pardiso_1e-3']:g}, block AMG {row['gmres_amg_1e-1']:g}/{row['gmres_amg_1e-3']:g} "
+              f"(nan: not within {GMRES_RESTART} or not run)"
               + (f"; min |eig| exact {row['min_abs_eig_exact']:.3g} (min real {row['min_real_eig_exact']:.3g}), "
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"
                  if eig else ""), flush=True)
