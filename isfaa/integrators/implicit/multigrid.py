@@ -23,7 +23,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...timing import Timers
-from .linear import BlockJacobiPreconditioner, _csr_to_blocks, _symmetric_block_gauss_seidel
+from .linear import DirectSolver, _csr_to_blocks, _symmetric_block_gauss_seidel
 
 DEFAULT_RATIO = 8          # particles (then aggregates) per aggregate: an octree cell's 2^3
 DEFAULT_COARSE_NODES = 300  # the coarsest level's nodes (x nvar unknowns), solved densely
@@ -137,7 +137,7 @@ def _dense(level, nvar: int) -> np.ndarray:
     return out
 
 
-class AggregationMultigrid(BlockJacobiPreconditioner):
+class AggregationMultigrid(DirectSolver):
     """V-cycle of unsmoothed aggregation multigrid with block SGS smoothing (module
     docstring); a preconditioner for Newton-Krylov only."""
 
@@ -145,11 +145,14 @@ class AggregationMultigrid(BlockJacobiPreconditioner):
 
     def __init__(self, timers: Timers, nvar: int, ratio: int = DEFAULT_RATIO,
                  coarse_nodes: int = DEFAULT_COARSE_NODES) -> None:
-        super().__init__(timers, nvar)
+        super().__init__(timers)
         if ratio < 2:
             raise ValueError(f"aggregation ratio must be >= 2, got {ratio}")
-        self.ratio, self.coarse_nodes = ratio, coarse_nodes
+        self.nvar, self.ratio, self.coarse_nodes = nvar, ratio, coarse_nodes
         self.levels: list = []
+
+    def _analyse(self, a) -> None:
+        pass
 
     def _factorize(self, a) -> None:
         fine = _csr_to_blocks(a.indptr, a.indices, a.data, self.nvar)
