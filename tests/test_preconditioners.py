@@ -141,9 +141,11 @@ def _lattice_block_laplacian(coupling, m=12, nvar=5, seed=5):
 
 def test_block_amg_iterations_do_not_grow_with_the_coupling():
     # The point of the coarse levels: a one-level sweep's GMRES count grows with the
-    # coupling c (the sound-crossing K of a step), multigrid's stays flat.  Measured (GMRES
-    # to 1e-8, restart 300): block SGS 34, 51, 62 at c = 10, 100, 1000; block AMG 11, 11,
-    # 10.  Asserted: AMG within 16 at every c and below half of SGS at c >= 100.
+    # coupling c (the sound-crossing K of a step), multigrid's stays nearly flat.  GMRES to
+    # a true relative residual of 1e-8 (restarts of 300 allowed: scipy checks the true
+    # residual only at a restart).  Measured: block SGS 34, 51, 62 iterations at c = 10,
+    # 100, 1000; block AMG 15, 16, 17.  Asserted: AMG within 20 at every c and below half
+    # of SGS at c >= 100.
     counts = {}
     for c in (10.0, 100.0, 1000.0):
         a, nvar = _lattice_block_laplacian(c)
@@ -152,11 +154,11 @@ def test_block_amg_iterations_do_not_grow_with_the_coupling():
             pre = make_linear_solver(Timers(), kind, nvar)
             pre.factorize(a, object())
             hist = []
-            x, _ = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=300,
-                              maxiter=1, callback=hist.append, callback_type="pr_norm")
-            assert np.linalg.norm(a @ x - b) < 1e-6 * np.linalg.norm(b)
+            x, info = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=300,
+                                 maxiter=5, callback=hist.append, callback_type="pr_norm")
+            assert info == 0 and np.linalg.norm(a @ x - b) < 1e-8 * np.linalg.norm(b)
             counts[kind, c] = len(hist)
     for c in (10.0, 100.0, 1000.0):
-        assert counts["block-amg", c] <= 16
+        assert counts["block-amg", c] <= 20
     for c in (100.0, 1000.0):
         assert counts["block-amg", c] < 0.5 * counts["block-sgs", c]
