@@ -1,7 +1,6 @@
 """The single-run CLI: bad input is rejected with exit 2 and nothing written; runs,
 show, scenes, --force, resume after SIGKILL; snapshots readable by yt."""
 import json
-import os
 import signal
 import subprocess
 import sys

@@ -144,7 +144,7 @@ def test_block_amg_iterations_do_not_grow_with_the_coupling():
     # coupling c (the sound-crossing K of a step), multigrid's stays nearly flat.  GMRES to
     # a true relative residual of 1e-8 (restarts of 300 allowed: scipy checks the true
     # residual only at a restart).  Measured: block SGS 34, 51, 62 iterations at c = 10,
-    # 100, 1000; block AMG 15, 16, 17.  Asserted: AMG within 20 at every c and below half
+    # 100, 1000; block AMG 11, 13, 14.  Asserted: AMG within 20 at every c and below half
     # of SGS at c >= 100.
     counts = {}
     for c in (10.0, 100.0, 1000.0):

@@ -12,8 +12,6 @@ from collections import defaultdict
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from ..run.runfile import read_run
 
 # error against the analytic/reference solution, first key present per scene

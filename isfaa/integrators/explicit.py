@@ -14,7 +14,7 @@ import numpy as np
 
 from ..neighbours.manager import NeighbourManager
 from ..particles.particle_set import Domain, ParticleSet
-from ..physics.assembly import Physics, Rates
+from ..physics.assembly import Physics
 from ..physics.density import smoothing_length
 from ..timing import Timers
 from .state import NumericalInstability, SimState, StepRecord, check_state, permute_rates, previous_temperature

@@ -16,3 +16,15 @@ def min_image(dx: float, period: float) -> float:
         elif dx < -half:
             dx += period
     return dx
+
+
+
+@nb.njit(cache=True, inline="always")
+def separation(pos, i, j, periods, dx):
+    """Fill dx = r_i - r_j (minimum image) and return |r_ij|^2."""
+    r2 = 0.0
+    for a in range(pos.shape[1]):
+        d = min_image(pos[i, a] - pos[j, a], periods[a])
+        dx[a] = d
+        r2 += d * d
+    return r2

@@ -11,7 +11,7 @@ import numpy as np
 from ..kernels.kernel import Kernel
 from ..kernels.shapes import shape_f
 from ..neighbours.cell_list import build_neighbour_list
-from .pairs import separation
+from ..neighbours.geometry import separation
 
 
 @nb.njit(cache=True, parallel=True)

@@ -15,18 +15,7 @@ import numba as nb
 import numpy as np
 
 from ..kernels.shapes import shape_df_over_q, shape_dg, shape_f
-from ..neighbours.geometry import min_image
-
-
-@nb.njit(cache=True, inline="always")
-def separation(pos, i, j, periods, dx):
-    """Fill dx = r_i - r_j (minimum image) and return |r_ij|^2."""
-    r2 = 0.0
-    for a in range(pos.shape[1]):
-        d = min_image(pos[i, a] - pos[j, a], periods[a])
-        dx[a] = d
-        r2 += d * d
-    return r2
+from ..neighbours.geometry import separation
 
 
 @nb.njit(cache=True, parallel=True)

@@ -7,12 +7,13 @@ nvar unknowns of an aggregate is copied to its members), restriction is P^T, and
 coarse matrix is the Galerkin product A_c = P^T A P: the block (a, b) is the sum of the
 fine blocks A_ij over i in a, j in b (unsmoothed aggregation; Vanek, Mandel & Brezina
 1996, Computing 56, 179; Notay 2010, ETNA 37, 123).  Every level keeps the block-row
-layout, so its smoother is block Gauss-Seidel over the nvar x nvar blocks; the coarsest
-level is solved by a dense LU.  One application is a symmetric V-cycle:
-    x = (D + L)^-1 b;  x += P V(P^T (b - A x));  x += (D + U)^-1 (b - A x),
-a forward sweep before and a backward sweep after the coarse correction (D, L, U: the
-diagonal, lower and upper blocks), V the same cycle one level down; the first residual
-is -U x, since the forward sweep left (D + L) x = b.
+layout, so its smoother is the symmetric block Gauss-Seidel sweep of ``linear.py``; the
+coarsest level is solved by a dense LU.  One application is a V-cycle:
+    x = S b;  x += P V(P^T (b - A x));  x += S (b - A x),
+S the SGS sweep (one forward and one backward pass), V the same cycle one level down.
+(Half of that smoothing, a forward sweep before and a backward one after, was tried: on
+the 2000-particle white dwarf at K = 1000 GMRES then needs 187 iterations per step
+against 128, and block SGS alone 200.)
 
 Why: GMRES preconditioned by a one-level sweep (block Jacobi, block SGS) needs a number
 of iterations that grows with dt, because a step of K dt_Courant couples particles ~K
@@ -93,56 +94,13 @@ def _invert_diagonal(blocks, diag):
 
 
 @nb.njit(cache=True)
-def _forward_gauss_seidel(slot_start, block_col, blocks, diag, inv, b, x):
-    """x = (D + L)^-1 b: one forward block Gauss-Seidel sweep from x = 0."""
-    n, nvar = slot_start.size - 1, blocks.shape[1]
-    r = np.empty(nvar)
-    for i in range(n):
-        for p in range(nvar):
-            r[p] = b[i * nvar + p]
-        for s in range(slot_start[i], diag[i]):
-            j = block_col[s] * nvar
-            for p in range(nvar):
-                for q in range(nvar):
-                    r[p] -= blocks[s, p, q] * x[j + q]
-        for p in range(nvar):
-            acc = 0.0
-            for q in range(nvar):
-                acc += inv[i, p, q] * r[q]
-            x[i * nvar + p] = acc
-
-
-@nb.njit(cache=True)
-def _backward_gauss_seidel_add(slot_start, block_col, blocks, diag, inv, b, x):
-    """x += (D + U)^-1 (b - A x): one backward block Gauss-Seidel sweep on the residual
-    equation, in place (rows i use the already updated x_j, j > i)."""
-    n, nvar = slot_start.size - 1, blocks.shape[1]
-    r = np.empty(nvar)
-    for i in range(n - 1, -1, -1):
-        for p in range(nvar):
-            r[p] = b[i * nvar + p]
-        for s in range(slot_start[i], slot_start[i + 1]):
-            if s == diag[i]:
-                continue
-            j = block_col[s] * nvar
-            for p in range(nvar):
-                for q in range(nvar):
-                    r[p] -= blocks[s, p, q] * x[j + q]
-        for p in range(nvar):
-            acc = 0.0
-            for q in range(nvar):
-                acc += inv[i, p, q] * r[q]
-            x[i * nvar + p] = acc
-
-
-@nb.njit(cache=True)
-def _upper_residual(slot_start, block_col, blocks, diag, x, out):
-    """out = -U x, the residual b - A x after a forward sweep (which left (D + L) x = b)."""
+def _residual(slot_start, block_col, blocks, b, x, out):
+    """out = b - A x over the block rows."""
     n, nvar = slot_start.size - 1, blocks.shape[1]
     for i in range(n):
         for p in range(nvar):
-            acc = 0.0
-            for s in range(diag[i] + 1, slot_start[i + 1]):
+            acc = b[i * nvar + p]
+            for s in range(slot_start[i], slot_start[i + 1]):
                 j = block_col[s] * nvar
                 for q in range(nvar):
                     acc -= blocks[s, p, q] * x[j + q]
@@ -217,15 +175,16 @@ class AggregationMultigrid(DirectSolver):
             return sla.lu_solve(self._coarse_lu, b)
         level, inv = self.levels[k]
         x = np.empty(b.size)
-        if k + 1 == len(self.levels):  # a single level: plain symmetric block Gauss-Seidel
-            _symmetric_block_gauss_seidel(*level, inv, b, x)
-            return x
-        _forward_gauss_seidel(*level, inv, b, x)
-        r = np.empty(b.size)
-        _upper_residual(*level, x, r)
-        nc = self.levels[k + 1][0][0].size - 1
-        _prolong_add(x, self._cycle(k + 1, _restrict(r, self.ratio, self.nvar, nc)), self.ratio, self.nvar)
-        _backward_gauss_seidel_add(*level, inv, b, x)
+        _symmetric_block_gauss_seidel(*level, inv, b, x)
+        if k + 1 < len(self.levels):
+            r = np.empty(b.size)
+            _residual(*level[:3], b, x, r)
+            nc = self.levels[k + 1][0][0].size - 1
+            _prolong_add(x, self._cycle(k + 1, _restrict(r, self.ratio, self.nvar, nc)), self.ratio, self.nvar)
+            _residual(*level[:3], b, x, r)
+            dx = np.empty(b.size)
+            _symmetric_block_gauss_seidel(*level, inv, r, dx)
+            x += dx
         return x
 
     def _solve(self, b):

@@ -13,7 +13,7 @@ import numba as nb
 import numpy as np
 
 from ...kernels.kernel import Kernel
-from ...neighbours.geometry import min_image
+from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
 from .tidal import add_spherical_far_field, direct_tidal, neighbour_accelerations, neighbour_tidal
@@ -34,10 +34,7 @@ def direct_sum_at(targets, pos, mass, eps, periods, g_const, force_tab, pot_tab,
         for j in range(n):
             if j == i:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
-                r2 += dx[a] * dx[a]
+            r2 = separation(pos, i, j, periods, dx)
             f, p = softened_pair(r2, 0.5 * (eps[i] + eps[j]), dim, force_tab, pot_tab, pot_slope, q_max)
             p_i += mass[j] * p
             for a in range(dim):
@@ -68,10 +65,7 @@ def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_
         di = diag_slot[i]
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
-            r2 = 0.0
-            for a in range(dim):
-                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
-                r2 += dx[a] * dx[a]
+            r2 = separation(pos, i, j, periods, dx)
             r = np.sqrt(r2)
             ep = 0.5 * (eps[i] + eps[j])
             q = r / ep

@@ -30,7 +30,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ...neighbours.geometry import min_image
+from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives
 from .tree_build import NODE_COM, NODE_MASS
 from .tree_plan import MULTIPOLE
@@ -56,10 +56,7 @@ def neighbour_tidal(pos, mass, eps, offsets, indices, periods, g_const, force_ta
         dx = np.empty(dim)
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
-            r2 = 0.0
-            for a in range(dim):
-                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
-                r2 += dx[a] * dx[a]
+            r2 = separation(pos, i, j, periods, dx)
             if r2 > 0.0:
                 _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
     return out * g_const
@@ -75,10 +72,7 @@ def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
         for j in range(n):
             if j == i:
                 continue
-            r2 = 0.0
-            for a in range(dim):
-                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
-                r2 += dx[a] * dx[a]
+            r2 = separation(pos, i, j, periods, dx)
             if r2 > 0.0:
                 _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
     return out * g_const
@@ -131,10 +125,7 @@ def neighbour_accelerations(pos, mass, eps, offsets, indices, periods, g_const, 
         dx = np.empty(dim)
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
-            r2 = 0.0
-            for a in range(dim):
-                dx[a] = min_image(pos[i, a] - pos[j, a], periods[a])
-                r2 += dx[a] * dx[a]
+            r2 = separation(pos, i, j, periods, dx)
             if r2 > 0.0:
                 phi, _ = pair_force_derivatives(np.sqrt(r2), r2, 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
                 for a in range(dim):

@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
-from ..pairs import separation
+from ...neighbours.geometry import separation
 
 
 @nb.njit(cache=True, parallel=True)

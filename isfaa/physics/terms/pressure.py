@@ -16,7 +16,7 @@ import numpy as np
 
 from ...kernels.shapes import shape_df_over_q, shape_dg
 from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
-from ..pairs import separation
+from ...neighbours.geometry import separation
 
 
 @nb.njit(cache=True, parallel=True)

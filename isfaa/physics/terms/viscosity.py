@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 
 from ..jacobian import kernel_gradient_derivs
-from ..pairs import separation
+from ...neighbours.geometry import separation
 
 
 @nb.njit(cache=True, parallel=True)
