@@ -85,7 +85,8 @@ COMMON = {
                             "sparse Jacobian, its per-particle diagonal blocks (block-jacobi: cheap, for K ~ 10), "
                             "symmetric block Gauss-Seidel over the Morton order (block-sgs: block Jacobi's "
                             "set-up, couples neighbours), or aggregation multigrid with block-SGS smoothing "
-                            "(block-amg: couples the whole star, for K >> 10)",
+                            "(block-amg: fewer GMRES iterations at large K, but one apply costs ~4 block-sgs "
+                            "applies: not faster yet)",
                             choices=("pardiso", "block-jacobi", "block-sgs", "block-amg")),
     "krylov_maxiter": Param(60, int, "", "Newton-Krylov: GMRES iterations per Newton iteration", minimum=1),
     "krylov_forcing": Param("constant", str, "", "Newton-Krylov: GMRES tolerance per Newton iteration, "

@@ -134,6 +134,9 @@ def bench_newton_matrix() -> None:
         sets["relax_tol"] = float(os.environ["ISFAA_NM_RELAX_TOL"])
     eig = os.environ.get("ISFAA_NM_EIG", "") == "1"
     labels = os.environ.get("ISFAA_NM_PRECOND", "bj,sgs,pardiso,amg").split(",")
+    known = [label for label, _ in PRECONDITIONERS]
+    if not set(labels) <= set(known):
+        raise ValueError(f"ISFAA_NM_PRECOND: unknown {sorted(set(labels) - set(known))}; allowed: {', '.join(known)}")
     rows = []
     for k in ks:
         job = plan_run("white_dwarf", [{**sets, "courant_multiple": k}], RESULTS / "newton_matrix_run", force=True)
