@@ -70,6 +70,16 @@ def _shifted_block_laplacian(n=300, nvar=5, coupling=5.0, seed=5):
     return jac.newton_matrix(1.0), nvar
 
 
+def _preconditioned_gmres(a, b, kind, nvar, restart, maxiter, rtol=1e-8):
+    """GMRES on a x = b preconditioned by ``kind``: (x, info, iterations)."""
+    pre = make_linear_solver(Timers(), kind, nvar)
+    pre.factorize(a, object())
+    hist = []
+    x, info = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=rtol, restart=restart,
+                         maxiter=maxiter, callback=hist.append, callback_type="pr_norm")
+    return x, info, len(hist)
+
+
 def test_block_sgs_beats_block_jacobi_inside_gmres():
     # On a strongly coupled operator Gauss-Seidel's coupling must cut GMRES iterations well
     # below block Jacobi's (the point of having it); both reach the tolerance.  Measured: 31
@@ -78,13 +88,8 @@ def test_block_sgs_beats_block_jacobi_inside_gmres():
     b = np.random.default_rng(1).normal(size=a.shape[0])
     counts = {}
     for kind in ("block-jacobi", "block-sgs"):
-        pre = make_linear_solver(Timers(), kind, nvar)
-        pre.factorize(a, object())
-        hist = []
-        x, info = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=200,
-                             maxiter=1, callback=hist.append, callback_type="pr_norm")
+        x, info, counts[kind] = _preconditioned_gmres(a, b, kind, nvar, restart=200, maxiter=1)
         assert info == 0 and np.linalg.norm(a @ x - b) < 1e-6 * np.linalg.norm(b)
-        counts[kind] = len(hist)
     assert counts["block-sgs"] <= 0.75 * counts["block-jacobi"]
 
 
@@ -151,13 +156,8 @@ def test_block_amg_iterations_do_not_grow_with_the_coupling():
         a, nvar = _lattice_block_laplacian(c)
         b = np.random.default_rng(1).normal(size=a.shape[0])
         for kind in ("block-sgs", "block-amg"):
-            pre = make_linear_solver(Timers(), kind, nvar)
-            pre.factorize(a, object())
-            hist = []
-            x, info = spla.gmres(a, b, M=spla.LinearOperator(a.shape, matvec=pre.solve), rtol=1e-8, restart=300,
-                                 maxiter=5, callback=hist.append, callback_type="pr_norm")
+            x, info, counts[kind, c] = _preconditioned_gmres(a, b, kind, nvar, restart=300, maxiter=5)
             assert info == 0 and np.linalg.norm(a @ x - b) < 1e-8 * np.linalg.norm(b)
-            counts[kind, c] = len(hist)
     for c in (10.0, 100.0, 1000.0):
         assert counts["block-amg", c] <= 20
     for c in (100.0, 1000.0):

@@ -18,7 +18,6 @@ def min_image(dx: float, period: float) -> float:
     return dx
 
 
-
 @nb.njit(cache=True, inline="always")
 def separation(pos, i, j, periods, dx):
     """Fill dx = r_i - r_j (minimum image) and return |r_ij|^2."""

@@ -129,6 +129,11 @@ def _prolong_add(x, e, ratio, nvar):
             x[i * nvar + p] += e[a * nvar + p]
 
 
+def _nodes(level) -> int:
+    """Block rows (particles or aggregates) of a level (slot_start, block_col, blocks, diag)."""
+    return level[0].size - 1
+
+
 def _dense(level, nvar: int) -> np.ndarray:
     slot_start, block_col, blocks, _ = level
     n = slot_start.size - 1
@@ -160,7 +165,7 @@ class AggregationMultigrid(DirectSolver):
     def _factorize(self, a) -> None:
         fine = _csr_to_blocks(a.indptr, a.indices, a.data, self.nvar)
         self.levels = [(fine, _invert_diagonal(fine[2], fine[3]))]
-        while self.levels[-1][0][0].size - 1 > self.coarse_nodes:
+        while _nodes(fine) > self.coarse_nodes:
             coarse = _galerkin(fine[0], fine[1], fine[2], self.ratio)
             self.levels.append((coarse, _invert_diagonal(coarse[2], coarse[3])))
             fine = coarse
@@ -168,7 +173,7 @@ class AggregationMultigrid(DirectSolver):
 
     @property
     def level_sizes(self) -> list[int]:
-        return [lvl[0][0].size - 1 for lvl in self.levels]
+        return [_nodes(level) for level, _ in self.levels]
 
     def _cycle(self, k: int, b: np.ndarray) -> np.ndarray:
         if k == len(self.levels) - 1 and self._coarse_lu is not None:
@@ -179,7 +184,7 @@ class AggregationMultigrid(DirectSolver):
         if k + 1 < len(self.levels):
             r = np.empty(b.size)
             _residual(*level[:3], b, x, r)
-            nc = self.levels[k + 1][0][0].size - 1
+            nc = _nodes(self.levels[k + 1][0])
             _prolong_add(x, self._cycle(k + 1, _restrict(r, self.ratio, self.nvar, nc)), self.ratio, self.nvar)
             _residual(*level[:3], b, x, r)
             dx = np.empty(b.size)
