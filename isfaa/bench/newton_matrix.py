@@ -20,6 +20,13 @@ derivatives, near-field gravity).  Per K this measures
   ISFAA_NM_N=2000 ISFAA_NM_K=10,50 ISFAA_NM_KERNEL=wendland_c2 ISFAA_NM_EIG=1 isfaa bench newton_matrix
   ISFAA_NM_PRECOND=sgs,amg ...               # only these preconditioners (bj, sgs, pardiso, amg)
   ISFAA_NM_RELAX_TOL=5e-6 ...                # the model's relax_tol (default: the scene's)
+  ISFAA_NM_GRAD_H=false ...                  # a star built and run without the grad-h terms
+  ISFAA_NM_FAR=dense ...                     # N <~ 3000: the matrix also carries every far pair
+
+With ``ISFAA_NM_FAR=dense`` the gravity Jacobian is ``near`` and the matrix gets, densely,
+the point-mass tidal block of every pair outside the neighbour list (:func:`far_field_blocks`):
+the errors are then those of that full matrix, and column ``gmres_lu`` is GMRES preconditioned
+by its exact dense LU (the one-level preconditioners still work on the sparse near matrix).
 
 Writes ``bench/results/newton_matrix.csv`` (``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL).
 """
@@ -30,14 +37,16 @@ import os
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 RESULTS = Path("bench/results")
-COLUMNS = ("n", "kernel", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
+COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
            "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
-           "gmres_amg_1e-1", "gmres_amg_1e-3",
+           "gmres_amg_1e-1", "gmres_amg_1e-3", "gmres_lu_1e-1", "gmres_lu_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
+GMRES_STOP = 1e-5  # GMRES stopping tolerance (true residual), below the counted thresholds
 PRECONDITIONERS = (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso"), ("amg", "block-amg"))
 
 
@@ -74,6 +83,38 @@ def started_integrator(setup, values):
     return integ, state
 
 
+def far_field_blocks(pos, mass, g_const, offsets, indices) -> np.ndarray:
+    """T_ij = d a_i / d x_j = G m_j (I / r^3 - 3 r r^T / r^5), r = x_i - x_j, for every pair
+    outside the neighbour list (point masses: those pairs lie beyond the softening), else 0:
+    an (n, n, 3, 3) array, O(N^2) memory."""
+    n = len(pos)
+    d = pos[:, None, :] - pos[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", d, d)
+    np.fill_diagonal(r2, 1.0)
+    far = ~np.eye(n, dtype=bool)
+    for i in range(n):
+        far[i, indices[offsets[i]:offsets[i + 1]]] = False
+    inv3 = g_const * mass[None, :] / (r2 * np.sqrt(r2)) * far
+    t = -3.0 * (inv3 / r2)[:, :, None, None] * d[:, :, :, None] * d[:, :, None, :]
+    for a in range(3):
+        t[:, :, a, a] += inv3
+    return t
+
+
+def with_dense_far_field(a, p, g_const, ctx, theta_dt) -> np.ndarray:
+    """The Newton matrix A = I - theta dt D as a dense array plus the far pairs' gravity:
+    d F_v,i / d v_j += -(theta dt)^2 T_ij, and on the own block +(theta dt)^2 sum_j T_ij."""
+    n, nvar = p.n, p.dim + 2
+    t = far_field_blocks(p.pos, p.mass, g_const, ctx.offsets, ctx.indices)
+    dense = a.toarray()
+    v = (np.arange(n)[:, None] * nvar + np.arange(3)[None, :]).ravel()
+    dense[np.ix_(v, v)] -= theta_dt ** 2 * t.transpose(0, 2, 1, 3).reshape(3 * n, 3 * n)
+    own = t.sum(axis=1)
+    for i in range(n):
+        dense[nvar * i:nvar * i + 3, nvar * i:nvar * i + 3] += theta_dt ** 2 * own[i]
+    return dense
+
+
 def _probe_errors(residual, a, y, scale, p, rng) -> dict:
     n, nvar = p.n, p.dim + 2
     r = p.pos - np.average(p.pos, axis=0, weights=p.mass)
@@ -92,8 +133,12 @@ def _probe_errors(residual, a, y, scale, p, rng) -> dict:
 
 
 def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
+    """Iterations until the preconditioned residual norm falls below 1e-1 and 1e-3.  SciPy
+    stops on the true residual, which can fall below its rtol first: with rtol = 1e-3 a
+    solve that converged in 2 iterations was once counted as 'not within 200'.  So GMRES
+    runs on to 1e-5 here."""
     hist = []
-    spla.gmres(spla.LinearOperator((size, size), matvec=matvec), rhs, M=precond, rtol=1e-3,
+    spla.gmres(spla.LinearOperator((size, size), matvec=matvec), rhs, M=precond, rtol=GMRES_STOP,
                restart=GMRES_RESTART, maxiter=1, callback=hist.append, callback_type="pr_norm")
     h = np.array(hist)
 
@@ -103,8 +148,6 @@ def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
 
 
 def _eigen(residual, a, y, scale) -> dict:
-    import scipy.linalg as sla
-
     size = y.size
     exact = np.empty((size, size))
     for k in range(size):
@@ -112,7 +155,7 @@ def _eigen(residual, a, y, scale) -> dict:
         e[k] = 1e-7 * scale[k]
         exact[:, k] = (residual(y + e) - residual(y - e)) / (2e-7 * scale[k])
     out = {}
-    for name, m in (("exact", exact), ("analytic", a.toarray())):
+    for name, m in (("exact", exact), ("analytic", a.toarray() if hasattr(a, "toarray") else a)):
         w = sla.eigvals(m * scale[None, :] / scale[:, None])
         out[f"min_abs_eig_{name}"] = float(np.min(np.abs(w)))
         out[f"min_real_eig_{name}"] = float(np.min(w.real[np.abs(w.imag) < 1e-9]))
@@ -132,6 +175,14 @@ def bench_newton_matrix() -> None:
         sets["kernel"] = os.environ["ISFAA_NM_KERNEL"]
     if os.environ.get("ISFAA_NM_RELAX_TOL"):
         sets["relax_tol"] = float(os.environ["ISFAA_NM_RELAX_TOL"])
+    if os.environ.get("ISFAA_NM_GRAD_H", "true") not in ("true", "false"):
+        raise ValueError(f"ISFAA_NM_GRAD_H: {os.environ['ISFAA_NM_GRAD_H']!r}; allowed: true, false")
+    sets["grad_h"] = os.environ.get("ISFAA_NM_GRAD_H", "true") == "true"
+    far = os.environ.get("ISFAA_NM_FAR", "sparse")
+    if far not in ("sparse", "dense"):
+        raise ValueError(f"ISFAA_NM_FAR: {far!r}; allowed: sparse (the run's matrix), dense (every far pair too)")
+    if far == "dense":
+        sets["gravity_jacobian"] = "near"
     eig = os.environ.get("ISFAA_NM_EIG", "") == "1"
     labels = os.environ.get("ISFAA_NM_PRECOND", "bj,sgs,pardiso,amg").split(",")
     known = [label for label, _ in PRECONDITIONERS]
@@ -143,8 +194,11 @@ def bench_newton_matrix() -> None:
         integ, state = started_integrator(job.scene.build(job.values), job.values)
         dt = k * integ.courant_dt(state)[0]
         residual, f, a, jac, y, scale = _step_system(integ, state, dt)
-        row = {"n": n, "kernel": job.values["kernel"], "K": k, "dt": dt}
-        row.update(_probe_errors(residual, a, y, scale, state.particles, np.random.default_rng(1)))
+        row = {"n": n, "kernel": job.values["kernel"], "grad_h": sets["grad_h"], "far_field": far, "K": k, "dt": dt}
+        full = a
+        if far == "dense":
+            full = with_dense_far_field(a, state.particles, integ.physics.gravity.g_const, residual.ctx, dt * integ.theta)
+        row.update(_probe_errors(residual, full, y, scale, state.particles, np.random.default_rng(1)))
         matvec = fd_matvec(residual, y, f, scale)
         for label, kind in PRECONDITIONERS:
             if label not in labels:
@@ -154,15 +208,21 @@ def bench_newton_matrix() -> None:
             solver.factorize(a, jac)
             m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
             row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
+        row["gmres_lu_1e-1"] = row["gmres_lu_1e-3"] = float("nan")
+        if far == "dense":
+            lu = sla.lu_factor(full, check_finite=False)
+            m = spla.LinearOperator(a.shape, matvec=lambda r: sla.lu_solve(lu, r * scale, check_finite=False) / scale)
+            row["gmres_lu_1e-1"], row["gmres_lu_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
         if eig:
-            row.update(_eigen(residual, a, y, scale))
+            row.update(_eigen(residual, full, y, scale))
         rows.append(row)
         print(f"newton matrix n={n} {row['kernel']} K={k:g} (dt {dt:.3g} s): |A v - J v|/|J v| random v "
               f"{row['err_random_v']:.2e}, radial v {row['err_radial_v']:.2e}, random u {row['err_random_u']:.1e}, "
               f"random rho {row['err_random_rho']:.1e}; GMRES to 1e-1/1e-3: block-Jacobi "
               f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, block SGS {row['gmres_sgs_1e-1']:g}/"
               f"{row['gmres_sgs_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
-              f"{row['gmres_pardiso_1e-3']:g}, block AMG {row['gmres_amg_1e-1']:g}/{row['gmres_amg_1e-3']:g} "
+              f"{row['gmres_pardiso_1e-3']:g}, block AMG {row['gmres_amg_1e-1']:g}/{row['gmres_amg_1e-3']:g}, "
+              f"dense LU {row['gmres_lu_1e-1']:g}/{row['gmres_lu_1e-3']:g} "
               f"(nan: not within {GMRES_RESTART} or not run)"
               + (f"; min |eig| exact {row['min_abs_eig_exact']:.3g} (min real {row['min_real_eig_exact']:.3g}), "
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"

@@ -1,0 +1,76 @@
+"""The dense far-field gravity blocks of the ``newton_matrix`` bench (``far_field_blocks``,
+``with_dense_far_field``): the derivatives of the point-mass pull, checked against central
+finite differences of the accelerations themselves."""
+import numpy as np
+import scipy.sparse as sp
+
+from isfaa.bench.newton_matrix import far_field_blocks, with_dense_far_field
+
+
+def _pull(pos, mass, g, far):
+    """a_i = -G sum_j m_j (x_i - x_j) / |x_i - x_j|^3 over the pairs marked far."""
+    d = pos[:, None, :] - pos[None, :, :]
+    r2 = np.einsum("ijk,ijk->ij", d, d)
+    np.fill_diagonal(r2, 1.0)
+    w = g * mass[None, :] / (r2 * np.sqrt(r2)) * far
+    return -np.einsum("ij,ijk->ik", w, d)
+
+
+def _list(n, pairs):
+    """A symmetric CSR neighbour list (offsets, indices) holding ``pairs``."""
+    nb = [[] for _ in range(n)]
+    for i, j in pairs:
+        nb[i].append(j)
+        nb[j].append(i)
+    offsets = np.cumsum([0] + [len(x) for x in nb])
+    return offsets, np.array([j for x in nb for j in x], dtype=np.int64)
+
+
+def test_far_blocks_are_the_pull_derivatives_and_skip_listed_pairs():
+    rng = np.random.default_rng(4)
+    n, g = 12, 2.5
+    pos, mass = rng.normal(size=(n, 3)), rng.uniform(0.5, 2.0, n)
+    offsets, indices = _list(n, [(0, 1), (2, 5), (3, 4)])
+    far = ~np.eye(n, dtype=bool)
+    for i in range(n):
+        far[i, indices[offsets[i]:offsets[i + 1]]] = False
+    t = far_field_blocks(pos, mass, g, offsets, indices)
+    h = 1e-6  # central differences: truncation ~h^2 |a'''| ~1e-12, round-off ~1e-16 |a| / h ~1e-10
+    for j in (0, 3, 7):
+        for b in range(3):
+            step = np.zeros_like(pos)
+            step[j, b] = h
+            da = (_pull(pos + step, mass, g, far) - _pull(pos - step, mass, g, far)) / (2 * h)
+            for i in range(n):
+                if i != j:  # d a_i / d x_j; the listed pairs (0, 1), (2, 5), (3, 4) give zero blocks
+                    assert np.allclose(t[i, j, :, b], da[i], rtol=1e-6, atol=1e-8 * np.abs(t).max())
+    assert np.all(t[0, 1] == 0.0) and np.all(t[4, 3] == 0.0) and np.all(t[5, 5] == 0.0)
+
+
+def test_dense_matrix_adds_the_far_field_to_the_velocity_blocks():
+    """F_v,i = ... - theta dt a_i(x_i + theta dt v_i, ...): its v_j column gets
+    -(theta dt)^2 T_ij and its own block +(theta dt)^2 sum_j T_ij; u and rho untouched."""
+    rng = np.random.default_rng(5)
+    n, nvar, g, c = 6, 5, 1.0, 0.3
+
+    class P:
+        pass
+    p = P()
+    p.n, p.dim = n, 3
+    p.pos, p.mass = rng.normal(size=(n, 3)), rng.uniform(0.5, 2.0, n)
+
+    class Ctx:
+        offsets, indices = _list(n, [(1, 2)])
+    a = sp.identity(n * nvar, format="csr")
+    dense = with_dense_far_field(a, p, g, Ctx, c)
+    t = far_field_blocks(p.pos, p.mass, g, Ctx.offsets, Ctx.indices)
+    for i in range(n):
+        for j in range(n):
+            block = dense[nvar * i:nvar * i + 3, nvar * j:nvar * j + 3]
+            want = np.eye(3) + c ** 2 * t[i].sum(axis=0) if i == j else -c ** 2 * t[i, j]
+            assert np.allclose(block, want, rtol=1e-12, atol=1e-14)
+    mask = np.ones_like(dense, dtype=bool)
+    for i in range(n):
+        for j in range(n):
+            mask[nvar * i:nvar * i + 3, nvar * j:nvar * j + 3] = False
+    assert np.array_equal(dense[mask], np.eye(n * nvar)[mask])
