@@ -2,6 +2,9 @@
 accretion bookkeeping, bad input, and a relaxed 5e3-particle star held in equilibrium."""
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -267,3 +270,23 @@ def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_p
     np.testing.assert_array_equal(frac, snaps[-1].extra["AccretedMassFraction"])
     assert frac.sum() > 0
     np.testing.assert_array_equal(snaps[-1].particles.abar, last["MeanMassNumber"])
+
+
+def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    """A star that goes unstable during relaxation (measured: grad_h=false loses a surface
+    particle's internal energy at N = 2000) gets a one-line reason, not a traceback."""
+    import isfaa.scenes.white_dwarf as wd
+    from isfaa.integrators.state import NumericalInstability
+
+    def breaks(*args, **kwargs):
+        raise NumericalInstability("negative internal energy at t = 10.8")
+    monkeypatch.setattr(wd, "relax_star", breaks)
+    cache = Path(os.environ["ISFAA_CACHE_DIR"])
+    before = sorted(cache.rglob("*")) if cache.exists() else []
+    out = tmp_path / "run"
+    assert main(["run", "white_dwarf", "--out", str(out), "--set", "n=300", "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "relaxation broke down (negative internal energy at t = 10.8)" in err and "Traceback" not in err
+    assert not out.exists()
+    after = sorted(cache.rglob("*")) if cache.exists() else []
+    assert [f for f in after if "star1d" not in f.name] == [f for f in before if "star1d" not in f.name]  # the 1D model may be new

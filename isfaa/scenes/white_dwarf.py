@@ -19,8 +19,10 @@ import numpy as np
 
 from ..io.gadget import SnapshotUnits
 from ..params import Param, ParameterError
+from ..integrators.state import NumericalInstability
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
+from ..physics.eos.base import EOSRangeError
 from ..physics.eos.degenerate import DegenerateIdeal
 from ..physics.gravity import DEFAULT_OPENING_ANGLE, JACOBIANS
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
@@ -74,7 +76,8 @@ WHITE_DWARF_PARAMS = {
 
 # everything that changes the relaxed particle model (the cache key)
 MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "kernel", "eta", "alpha", "beta",
-              "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity", "opening_angle", "relax_tol", "seed", "courant", "force_factor")
+              "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity",
+              "opening_angle", "relax_tol", "seed", "courant", "force_factor")
 
 
 @dataclass(frozen=True)
@@ -169,7 +172,12 @@ class WhiteDwarf(Scene):
         iso = lambda rho: spec.eos.energy(rho, spec.temperature)  # noqa: E731
         opt = RelaxOptions(spec.t_dyn, values["relax_tol"], max_time=values["relax_max_time"],
                            courant=values["courant"], force_factor=values["force_factor"])
-        res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
+        try:
+            res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
+        except (NumericalInstability, EOSRangeError) as err:  # e.g. a surface particle's u below zero
+            raise RelaxationError(f"white-dwarf relaxation broke down ({err}): the star these model "
+                                  f"parameters build is not stable under relaxation; nothing was written or "
+                                  f"cached") from None
         if not res.converged:
             raise RelaxationError(f"white-dwarf relaxation did not reach E_kin < {values['relax_tol']:g} |E_grav| "
                                   f"in {opt.max_time:g} t_dyn (its last probe reached {res.e_kin_ratio:.3g}); "
