@@ -22,11 +22,15 @@ derivatives, near-field gravity).  Per K this measures
   ISFAA_NM_RELAX_TOL=5e-6 ...                # the model's relax_tol (default: the scene's)
   ISFAA_NM_GRAD_H=false ...                  # a star built and run without the grad-h terms
   ISFAA_NM_FAR=dense ...                     # N <~ 3000: the matrix also carries every far pair
+  ISFAA_NM_FAR=dense ISFAA_NM_RING2=1 ...    # and the grad-h second ring (below)
 
 With ``ISFAA_NM_FAR=dense`` the gravity Jacobian is ``near`` and the matrix gets, densely,
 the point-mass tidal block of every pair outside the neighbour list (:func:`far_field_blocks`):
 the errors are then those of that full matrix, and column ``gmres_lu`` is GMRES preconditioned
 by its exact dense LU (the one-level preconditioners still work on the sparse near matrix).
+``ISFAA_NM_RING2=1`` adds, densely, what the first-ring pattern leaves out of the grad-h
+terms (:func:`add_omega_second_ring`): a_i depends on Omega_j, and Omega_j on the positions
+of all of j's neighbours k, not only on r_i and r_j.
 
 Writes ``bench/results/newton_matrix.csv`` (``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL).
 """
@@ -36,6 +40,9 @@ import csv
 import os
 from pathlib import Path
 
+from ..neighbours.geometry import separation
+
+import numba as nb
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
@@ -115,6 +122,32 @@ def with_dense_far_field(a, p, g_const, ctx, theta_dt) -> np.ndarray:
     return dense
 
 
+@nb.njit(cache=True)
+def add_omega_second_ring(dense, pos, mass, rho, pressure, omega, grad_nbr, dom_dr, offsets, indices, periods,
+                          theta_dt, nvar):
+    """dense[v_i, v_k] += -theta dt R_ij,a dOmega_j/dr_k,b theta dt (and the opposite on v_j, as
+    dOmega_j/dr_j = -sum_k dOmega_j/dr_k) for k in N(j), k != i: the second-ring part of the
+    pressure force's dependence on Omega_j, R_ij = d a_i / d Omega_j = m_j A_j / Omega_j G_j r_ij
+    (``pressure.pressure_omega_terms``, which holds the k = i share), dOmega_j/dr_k from
+    ``pairs.omega_derivatives``."""
+    n, dim = pos.shape
+    dx = np.empty(dim)
+    for i in range(n):
+        for e in range(offsets[i], offsets[i + 1]):
+            j = indices[e]
+            separation(pos, i, j, periods, dx)
+            rij = mass[j] * pressure[j] / (omega[j] * rho[j] * rho[j]) / omega[j] * grad_nbr[e]
+            for f in range(offsets[j], offsets[j + 1]):
+                k = indices[f]
+                if k == i:
+                    continue
+                for a in range(dim):
+                    for b in range(dim):
+                        t = -theta_dt * rij * dx[a] * dom_dr[f, b] * theta_dt
+                        dense[nvar * i + a, nvar * k + b] += t
+                        dense[nvar * i + a, nvar * j + b] -= t
+
+
 def _probe_errors(residual, a, y, scale, p, rng) -> dict:
     n, nvar = p.n, p.dim + 2
     r = p.pos - np.average(p.pos, axis=0, weights=p.mass)
@@ -183,6 +216,10 @@ def bench_newton_matrix() -> None:
         raise ValueError(f"ISFAA_NM_FAR: {far!r}; allowed: sparse (the run's matrix), dense (every far pair too)")
     if far == "dense":
         sets["gravity_jacobian"] = "near"
+    ring2 = os.environ.get("ISFAA_NM_RING2", "") == "1"
+    if ring2 and (far != "dense" or not sets["grad_h"]):
+        raise ValueError("ISFAA_NM_RING2=1 needs ISFAA_NM_FAR=dense and grad-h on (the term lives in a dense matrix)")
+    far_label = far + ("+omega-ring2" if ring2 else "")
     eig = os.environ.get("ISFAA_NM_EIG", "") == "1"
     labels = os.environ.get("ISFAA_NM_PRECOND", "bj,sgs,pardiso,amg").split(",")
     known = [label for label, _ in PRECONDITIONERS]
@@ -194,10 +231,15 @@ def bench_newton_matrix() -> None:
         integ, state = started_integrator(job.scene.build(job.values), job.values)
         dt = k * integ.courant_dt(state)[0]
         residual, f, a, jac, y, scale = _step_system(integ, state, dt)
-        row = {"n": n, "kernel": job.values["kernel"], "grad_h": sets["grad_h"], "far_field": far, "K": k, "dt": dt}
+        row = {"n": n, "kernel": job.values["kernel"], "grad_h": sets["grad_h"], "far_field": far_label, "K": k, "dt": dt}
         full = a
         if far == "dense":
             full = with_dense_far_field(a, state.particles, integ.physics.gravity.g_const, residual.ctx, dt * integ.theta)
+            if ring2:
+                c, q = residual.ctx, residual.ctx.particles
+                add_omega_second_ring(full, q.pos, q.mass, q.rho, c.eos_state.pressure, c.omega, c.grad_nbr,
+                                      c.omega_derivs[1], c.offsets, c.indices, np.asarray(c.periods, dtype=float),
+                                      dt * integ.theta, q.dim + 2)
         row.update(_probe_errors(residual, full, y, scale, state.particles, np.random.default_rng(1)))
         matvec = fd_matvec(residual, y, f, scale)
         for label, kind in PRECONDITIONERS:
@@ -228,7 +270,9 @@ def bench_newton_matrix() -> None:
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"
                  if eig else ""), flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
-    name = f"newton_matrix_{os.environ['ISFAA_NM_KERNEL']}.csv" if os.environ.get("ISFAA_NM_KERNEL") else "newton_matrix.csv"
+    suffix = (f"_{os.environ['ISFAA_NM_KERNEL']}" if os.environ.get("ISFAA_NM_KERNEL") else "") \
+        + ("" if sets["grad_h"] else "_no-grad-h") + ("" if far == "sparse" else f"_{far_label}")
+    name = f"newton_matrix{suffix}.csv"
     with open(RESULTS / name, "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
         w.writeheader()
