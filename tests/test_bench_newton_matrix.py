@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from isfaa.bench.newton_matrix import add_omega_second_ring, far_field_blocks, with_dense_far_field
+from isfaa.bench.newton_matrix import (add_omega_second_ring, far_field_blocks, right_preconditioned_gmres_history,
+                                      with_dense_far_field)
 from isfaa.neighbours import build_neighbour_list
 from isfaa.physics.assembly import Physics
 from isfaa.physics.eos import IdealGas
@@ -18,6 +19,26 @@ from isfaa.timing import Timers
 
 sys.path.insert(0, str(Path(__file__).parent))
 from test_jacobian import DXDV, _fd_jacobian, _particles  # noqa: E402  (the Jacobian tests' FD machinery)
+
+
+def test_gmres_history_is_the_true_minimal_residual():
+    """GMRES's k-th residual is min |b - A x| over x in the Krylov space K_k(A M^-1, b) mapped
+    by M^-1: checked against that least-squares problem solved densely, for a nonsymmetric
+    matrix and a poor (diagonal) preconditioner; an exact preconditioner takes 1 iteration."""
+    rng = np.random.default_rng(2)
+    n = 30
+    a = np.eye(n) * 3 + rng.normal(size=(n, n)) / np.sqrt(n)
+    b = rng.normal(size=n)
+    m_inv = 1.0 / np.diag(a) * (1 + 0.3 * rng.random(n))
+    hist = right_preconditioned_gmres_history(lambda v: a @ v, lambda r: m_inv * r, b, 1e-12, 12)
+    am = a * m_inv[None, :]
+    krylov = [b]
+    for k in range(1, 13):
+        q, _ = np.linalg.qr(np.column_stack(krylov))
+        coeff = np.linalg.lstsq(am @ q, b, rcond=None)[0]
+        assert abs(hist[k - 1] - np.linalg.norm(b - am @ q @ coeff) / np.linalg.norm(b)) < 1e-10
+        krylov.append(am @ krylov[-1])
+    assert len(right_preconditioned_gmres_history(lambda v: a @ v, lambda r: np.linalg.solve(a, r), b, 1e-10, 5)) == 1
 
 
 def _pull(pos, mass, g, far):

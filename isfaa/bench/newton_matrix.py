@@ -53,7 +53,6 @@ COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt", "err_random_v", "err
            "gmres_amg_1e-1", "gmres_amg_1e-3", "gmres_lu_1e-1", "gmres_lu_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
-GMRES_STOP = 1e-5  # GMRES stopping tolerance (true residual), below the counted thresholds
 PRECONDITIONERS = (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso"), ("amg", "block-amg"))
 
 
@@ -165,18 +164,41 @@ def _probe_errors(residual, a, y, scale, p, rng) -> dict:
     return out
 
 
-def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
-    """Iterations until the preconditioned residual norm falls below 1e-1 and 1e-3.  SciPy
-    stops on the true residual, which can fall below its rtol first: with rtol = 1e-3 a
-    solve that converged in 2 iterations was once counted as 'not within 200'.  So GMRES
-    runs on to 1e-5 here."""
+def right_preconditioned_gmres_history(matvec, precond, rhs, tol, maxiter) -> np.ndarray:
+    """Relative residuals |b - A x_k| / |b|, k = 1, 2, ..., of GMRES on A M^-1 u = b, x = M^-1 u
+    (right preconditioning, no restart, modified Gram-Schmidt Arnoldi; Saad, Iterative
+    Methods for Sparse Linear Systems, 2003, alg. 9.5), until ``tol`` or ``maxiter``.  With the
+    preconditioner on the right the least-squares residual is the unpreconditioned one, so
+    every preconditioner is counted against the same measure.  (SciPy's ``pr_norm`` callback
+    reports a preconditioned residual that at K = 1000 stood 100x above the true one: solves
+    that had converged were counted as 'not within 200'.)"""
+    beta = np.linalg.norm(rhs)
+    basis = [rhs / beta]
+    hess = np.zeros((maxiter + 1, maxiter))
     hist = []
-    spla.gmres(spla.LinearOperator((size, size), matvec=matvec), rhs, M=precond, rtol=GMRES_STOP,
-               restart=GMRES_RESTART, maxiter=1, callback=hist.append, callback_type="pr_norm")
-    h = np.array(hist)
+    for k in range(maxiter):
+        w = matvec(precond(basis[k]))
+        for i in range(k + 1):
+            hess[i, k] = w @ basis[i]
+            w = w - hess[i, k] * basis[i]
+        hess[k + 1, k] = np.linalg.norm(w)
+        e1 = np.zeros(k + 2)
+        e1[0] = beta
+        y = np.linalg.lstsq(hess[:k + 2, :k + 1], e1, rcond=None)[0]
+        hist.append(float(np.linalg.norm(hess[:k + 2, :k + 1] @ y - e1) / beta))
+        if hist[-1] < tol or hess[k + 1, k] == 0.0:
+            break
+        basis.append(w / hess[k + 1, k])
+    return np.array(hist)
+
+
+def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
+    """Iterations until the true relative residual falls below 1e-1 and 1e-3 (nan: not
+    within GMRES_RESTART)."""
+    h = right_preconditioned_gmres_history(matvec, precond.matvec, rhs, 1e-3, GMRES_RESTART)
 
     def first(t):
-        return float(np.argmax(h < t) + 1) if np.any(h < t) else float("nan")  # nan: not reached
+        return float(np.argmax(h < t) + 1) if np.any(h < t) else float("nan")
     return first(1e-1), first(1e-3)
 
 
