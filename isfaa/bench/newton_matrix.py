@@ -8,7 +8,8 @@ derivatives, near-field gravity).  Per K this measures
 
 * the relative error |A v - J v| / |J v| for random velocities, the homologous radial
   velocity field v = r / R, random u and random rho perturbations (scaled unknowns);
-* GMRES iterations on the FD operator J to relative residuals 1e-1 and 1e-3 (restart 200),
+* GMRES iterations on the FD operator J to true relative residuals 1e-1 and 1e-3 (right
+  preconditioning, at most 200: :func:`right_preconditioned_gmres_history`),
   preconditioned by block-Jacobi, block symmetric Gauss-Seidel, PARDISO's factorisation
   of A and aggregation multigrid on A (``multigrid.py``): what one Newton
   iteration costs at that K;
