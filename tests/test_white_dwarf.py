@@ -289,4 +289,5 @@ def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys
     assert "relaxation broke down (negative internal energy at t = 10.8)" in err and "Traceback" not in err
     assert not out.exists()
     after = sorted(cache.rglob("*")) if cache.exists() else []
-    assert [f for f in after if "star1d" not in f.name] == [f for f in before if "star1d" not in f.name]  # the 1D model may be new
+    relaxed = lambda files: [f for f in files if "star1d" not in f.name]  # noqa: E731  (the 1D model may be new)
+    assert relaxed(after) == relaxed(before)

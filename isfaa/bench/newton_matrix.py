@@ -33,7 +33,8 @@ by its exact dense LU (the one-level preconditioners still work on the sparse ne
 terms (:func:`add_omega_second_ring`): a_i depends on Omega_j, and Omega_j on the positions
 of all of j's neighbours k, not only on r_i and r_j.
 
-Writes ``bench/results/newton_matrix.csv`` (``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL).
+Writes ``bench/results/newton_matrix.csv``, named ``newton_matrix_<kernel>.csv`` with ISFAA_NM_KERNEL,
+with ``_no-grad-h`` and ``_dense`` / ``_dense+omega-ring2`` appended for those switches.
 """
 from __future__ import annotations
 
@@ -41,15 +42,16 @@ import csv
 import os
 from pathlib import Path
 
-from ..neighbours.geometry import separation
-
 import numba as nb
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from ..neighbours.geometry import separation
+
 RESULTS = Path("bench/results")
-COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt", "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
+COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt",
+           "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
            "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
            "gmres_amg_1e-1", "gmres_amg_1e-3", "gmres_lu_1e-1", "gmres_lu_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
@@ -193,7 +195,7 @@ def right_preconditioned_gmres_history(matvec, precond, rhs, tol, maxiter) -> np
     return np.array(hist)
 
 
-def _gmres_iterations(matvec, rhs, precond, size) -> tuple[float, float]:
+def _gmres_iterations(matvec, rhs, precond) -> tuple[float, float]:
     """Iterations until the true relative residual falls below 1e-1 and 1e-3 (nan: not
     within GMRES_RESTART)."""
     h = right_preconditioned_gmres_history(matvec, precond.matvec, rhs, 1e-3, GMRES_RESTART)
@@ -254,10 +256,12 @@ def bench_newton_matrix() -> None:
         integ, state = started_integrator(job.scene.build(job.values), job.values)
         dt = k * integ.courant_dt(state)[0]
         residual, f, a, jac, y, scale = _step_system(integ, state, dt)
-        row = {"n": n, "kernel": job.values["kernel"], "grad_h": sets["grad_h"], "far_field": far_label, "K": k, "dt": dt}
+        row = {"n": n, "kernel": job.values["kernel"], "grad_h": sets["grad_h"], "far_field": far_label,
+               "K": k, "dt": dt}
         full = a
         if far == "dense":
-            full = with_dense_far_field(a, state.particles, integ.physics.gravity.g_const, residual.ctx, dt * integ.theta)
+            full = with_dense_far_field(a, state.particles, integ.physics.gravity.g_const, residual.ctx,
+                                        dt * integ.theta)
             if ring2:
                 c, q = residual.ctx, residual.ctx.particles
                 add_omega_second_ring(full, q.pos, q.mass, q.rho, c.eos_state.pressure, c.omega, c.grad_nbr,
@@ -272,12 +276,12 @@ def bench_newton_matrix() -> None:
             solver = make_linear_solver(Timers(), kind, a.shape[0] // n)
             solver.factorize(a, jac)
             m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
-            row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
+            row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m)
         row["gmres_lu_1e-1"] = row["gmres_lu_1e-3"] = float("nan")
         if far == "dense":
             lu = sla.lu_factor(full, check_finite=False)
             m = spla.LinearOperator(a.shape, matvec=lambda r: sla.lu_solve(lu, r * scale, check_finite=False) / scale)
-            row["gmres_lu_1e-1"], row["gmres_lu_1e-3"] = _gmres_iterations(matvec, -f / scale, m, y.size)
+            row["gmres_lu_1e-1"], row["gmres_lu_1e-3"] = _gmres_iterations(matvec, -f / scale, m)
         if eig:
             row.update(_eigen(residual, full, y, scale))
         rows.append(row)
