@@ -21,7 +21,8 @@ derivatives, near-field gravity).  Per K this measures
   ISFAA_NM_N=2000 ISFAA_NM_K=10,50 ISFAA_NM_KERNEL=wendland_c2 ISFAA_NM_EIG=1 isfaa bench newton_matrix
   ISFAA_NM_PRECOND=sgs,amg ...               # only these preconditioners (bj, sgs, pardiso, amg)
   ISFAA_NM_RELAX_TOL=5e-6 ...                # the model's relax_tol (default: the scene's)
-  ISFAA_NM_GRAD_H=false ...                  # a star built and run without the grad-h terms
+  ISFAA_NM_GRAD_H=false ...                  # a star built and run without grad-h (its relaxation broke
+                                             # down at N = 2000, Wendland C2, relax_tol 5e-6: exit 1)
   ISFAA_NM_FAR=dense ...                     # N <~ 3000: the matrix also carries every far pair
   ISFAA_NM_FAR=dense ISFAA_NM_RING2=1 ...    # and the grad-h second ring (below)
 
