@@ -17,9 +17,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..integrators.state import NumericalInstability
 from ..io.gadget import SnapshotUnits
 from ..params import Param, ParameterError
-from ..integrators.state import NumericalInstability
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
 from ..physics.eos.base import EOSRangeError
