@@ -104,6 +104,9 @@ COMMON = {
     "dt_growth": Param(2.0, float, "", "implicit: max growth of dt per step after a cut", minimum=1.0),
     "cut_hold": Param(2, int, "", "implicit: steps held at the converged dt after a cut before dt grows "
                       "again; doubled after each failed regrowth (0: grow at once)", minimum=0),
+    "regrowth_work_ratio": Param(0.0, float, "", "implicit: a converged regrowth after a cut whose (Newton + "
+                                 "GMRES iterations) per unit time exceed this x that of the last held step "
+                                 "counts as failed: dt returns to the held value (0: off)", minimum=0.0),
     "kernel": Param("cubic_spline", str, "", "smoothing kernel", choices=("cubic_spline", "wendland_c2")),
     "eta": Param(1.2, float, "", "h = eta (m/rho)^(1/d)", positive=True),
     "alpha": Param(1.0, float, "", "artificial viscosity alpha (linear term)", minimum=0.0),

@@ -108,3 +108,71 @@ def test_implicit_integrator_restores_its_ceiling_from_a_run_series(tmp_path):
     # cut from 4 dt_C to 1 dt_C, then one of the two held steps done: one more step held at 0.01
     assert integ._ceiling.limit() == pytest.approx(0.01)
     assert integ._ceiling.steps_left == 1
+
+
+def test_uneconomic_regrowth_returns_to_the_held_dt_and_doubles_the_hold():
+    # the 2000-particle white dwarf at K = 1000: held 0.75 s steps ~40 GMRES, the converged
+    # regrowth to 1.5 s 460 (6x the work per simulated second); here in units of 0.5
+    c = CutCeiling(2.0, hold=2, work_ratio=1.0)
+    c.record(0.5, True, 4.0, work=500)       # cut from 4 to 0.5
+    c.record(0.5, False, 4.0, work=40)
+    c.record(0.5, False, 4.0, work=40)       # held twice: 80 iterations per unit time
+    assert c.limit() == 1.0 and c.held_rate == 80.0
+    c.record(1.0, False, 4.0, work=460)      # converged, but 460 per unit time
+    assert (c.cap, c.steps_left, c.limit()) == (0.5, 4, 0.5)
+    for _ in range(4):
+        c.record(0.5, False, 4.0, work=40)
+    c.record(1.0, False, 4.0, work=70)       # 70 per unit time: cheaper than held, kept
+    assert c.cap == 1.0 and c.limit() == 2.0
+
+
+def test_work_ratio_zero_keeps_every_converged_regrowth():
+    c = CutCeiling(2.0, hold=2)
+    c.record(0.5, True, 4.0, work=500)
+    c.record(0.5, False, 4.0, work=40)
+    c.record(0.5, False, 4.0, work=40)
+    c.record(1.0, False, 4.0, work=460)
+    assert c.cap == 1.0 and c.limit() == 2.0
+
+
+def test_a_regrowth_to_the_target_that_does_not_pay_keeps_the_ceiling():
+    c = CutCeiling(2.0, hold=1, work_ratio=1.0)
+    c.record(1.0, True, 2.0, work=300)
+    c.record(1.0, False, 2.0, work=30)
+    c.record(2.0, False, 2.0, work=200)      # reached the target at 100 per unit time against 30
+    assert c.cap == 1.0 and c.steps_left == 2
+
+
+def _drive_with_work(ceiling, solvable, target, steps, cost):
+    """As ``_drive``, with Newton converging up to ``solvable(step)``, each attempt's work
+    ``cost(dt)`` (failed attempts included in the step's work) and the run file's work column."""
+    trace = {"dt": [np.nan], "rejected": [np.nan], "target": [np.nan], "work": [np.nan], "state": []}
+    for step in range(steps):
+        dt = min(target, ceiling.limit())
+        rejected, work = 0, 0.0
+        while dt > solvable(step):
+            work += cost(dt)
+            dt *= 0.5
+            rejected += 1
+        work += cost(dt)
+        ceiling.record(dt, rejected > 0, target, work=work)
+        for k, v in (("dt", dt), ("rejected", rejected), ("target", target), ("work", work)):
+            trace[k].append(v)
+        trace["state"].append((ceiling.cap, ceiling.steps_left, ceiling.next_hold, ceiling.held_rate,
+                               ceiling.limit()))
+    return trace
+
+
+def test_replay_with_work_restores_the_live_ceiling_after_every_step():
+    # the first step converges only at dt = 1, every later one up to 2, where it does not pay:
+    # the regrowths to 2 converge and are undone, after holds of 2, 4, 8, 16 steps at 1
+    cost = lambda dt: 40.0 if dt <= 1.0 else 460.0
+    run = _drive_with_work(CutCeiling(2.0, hold=2, work_ratio=1.0), lambda step: 1.0 if step == 0 else 2.0,
+                           8.0, 40, cost)
+    assert [k for k, dt in enumerate(run["dt"][1:]) if dt == 2.0] == [3, 8, 17, 34]
+    assert set(run["dt"][1:]) == {1.0, 2.0}
+    cols = {k: np.array(run[k], dtype=float) for k in ("dt", "rejected", "target", "work")}
+    for k in range(1, len(run["state"]) + 1):
+        c = CutCeiling(2.0, hold=2, work_ratio=1.0)
+        c.replay(cols["dt"][:k + 1], cols["rejected"][:k + 1], cols["target"][:k + 1], cols["work"][:k + 1])
+        assert (c.cap, c.steps_left, c.next_hold, c.held_rate, c.limit()) == run["state"][k - 1]

@@ -8,9 +8,18 @@ GMRES iterations went into such repeats.  So after a cut dt is held at the conve
 for ``hold`` steps, then may grow by ``growth`` per step; if that regrowth is rejected, the
 next hold is twice as long (up to ``max_hold``), the back-off of congestion control; a
 regrowth that reaches the target clears the ceiling and resets the hold.  ``hold = 0``
-gives the plain regrowth by ``growth`` per step.  The ceiling is a function of the accepted
-steps' (dt, cut or not, target) alone, so a resumed run rebuilds it from its run file
-(:meth:`CutCeiling.replay`).
+gives the plain regrowth by ``growth`` per step.
+
+A regrowth can also converge and still not pay: on the 2000-particle white dwarf at
+K = 1000 a held 0.75 s step costs ~40 GMRES iterations, its regrowth to 1.5 s 460 (14
+Newton iterations), 3x the work per simulated second.  With ``work_ratio`` > 0 a regrowth
+whose work per unit time, (Newton + GMRES iterations) / dt, exceeds ``work_ratio`` times
+that of the last held step counts as failed although it is kept: dt returns to the held
+value and the next hold doubles, as after a rejected regrowth (a work-per-time step
+control, the criterion of choosing dt by cost per unit time rather than by convergence).
+
+The ceiling is a function of the accepted steps' (dt, cut or not, target, work) alone, so
+a resumed run rebuilds it from its run file (:meth:`CutCeiling.replay`).
 """
 from __future__ import annotations
 
@@ -26,6 +35,8 @@ class CutCeiling:
     cap: float | None = None  # largest dt allowed now (None: no ceiling)
     steps_left: int = 0  # steps still held at ``cap``
     next_hold: int = -1  # hold after the next cut (-1: ``hold``)
+    work_ratio: float = 0.0  # a regrowth costing more than this x the held work per unit time fails (0: off)
+    held_rate: float | None = None  # work per unit time of the last step held at ``cap``
 
     def limit(self) -> float:
         """The largest dt the next step may try."""
@@ -33,28 +44,47 @@ class CutCeiling:
             return float("inf")
         return self.cap if self.steps_left > 0 else self.cap * self.growth
 
-    def record(self, dt: float, rejected: bool, target: float) -> None:
-        """Update after a step accepted with ``dt`` after ``rejected`` cuts (target: K dt_Courant)."""
+    def record(self, dt: float, rejected: bool, target: float, work: float | None = None) -> None:
+        """Update after a step accepted with ``dt`` after ``rejected`` cuts (target: K dt_Courant;
+        ``work``: its Newton + GMRES iterations, failed attempts included; None: not judged)."""
         regrowing = self.cap is not None and self.steps_left == 0 and dt > self.cap
         if rejected:
-            failed_regrowth = self.cap is not None and self.steps_left == 0
-            length = self.hold if self.next_hold < 0 else self.next_hold
-            if failed_regrowth and self.hold > 0:
-                length = min(max(2 * length, 1), self.max_hold)
-            self.cap, self.steps_left, self.next_hold = dt, length, length
+            self._hold_after_cut(dt, failed_regrowth=self.cap is not None and self.steps_left == 0)
             return
         if self.cap is None:
+            return
+        if regrowing and self._uneconomic(dt, work):
+            self._hold_after_cut(self.cap, failed_regrowth=True)  # kept, but dt returns to the held value
             return
         if self.steps_left > 0:
             self.steps_left -= 1
         elif regrowing:
             self.cap = dt
+        if not regrowing and dt >= self.cap * (1.0 - 1e-12) and work is not None:
+            self.held_rate = work / dt
         if dt >= target * (1.0 - 1e-12):
-            self.cap, self.steps_left, self.next_hold = None, 0, -1
+            self.cap, self.steps_left, self.next_hold, self.held_rate = None, 0, -1, None
 
-    def replay(self, dts, rejected, targets) -> None:
+    def _hold_after_cut(self, dt: float, failed_regrowth: bool) -> None:
+        length = self.hold if self.next_hold < 0 else self.next_hold
+        if failed_regrowth and self.hold > 0:
+            length = min(max(2 * length, 1), self.max_hold)
+        if dt != self.cap:
+            self.held_rate = None  # a new held dt: its work rate is not known yet
+        self.cap, self.steps_left, self.next_hold = dt, length, length
+
+    def _uneconomic(self, dt: float, work: float | None) -> bool:
+        """Whether a converged regrowth to ``dt`` cost more per unit time than ``work_ratio``
+        times the last held step."""
+        if self.work_ratio <= 0 or work is None or self.held_rate is None:
+            return False
+        return work / dt > self.work_ratio * self.held_rate
+
+    def replay(self, dts, rejected, targets, work=None) -> None:
         """Apply ``record`` to a run's accepted steps in order (rows with a NaN dt, such as
-        a run file's initial row, are skipped): the state the live run had after them."""
-        for dt, cuts, target in zip(dts, rejected, targets):
+        a run file's initial row, are skipped): the state the live run had after them.
+        ``work``: each step's Newton + GMRES iterations (None: not recorded)."""
+        work = [None] * len(dts) if work is None else work
+        for dt, cuts, target, w in zip(dts, rejected, targets, work):
             if math.isfinite(dt):
-                self.record(float(dt), bool(cuts > 0), float(target))
+                self.record(float(dt), bool(cuts > 0), float(target), None if w is None else float(w))

@@ -57,6 +57,7 @@ class ImplicitTheta:
     sort_every: int = 20
     dt_growth: float = 2.0
     cut_hold: int = 2
+    regrowth_work_ratio: float = 0.0
     timers: Timers = field(default_factory=Timers)
     name: str = "implicit_theta"
 
@@ -66,7 +67,7 @@ class ImplicitTheta:
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
-        self._ceiling = CutCeiling(self.dt_growth, self.cut_hold)
+        self._ceiling = self._new_ceiling()
         self._steps_since_sort = 0
         self._factor_key = None  # (particle order version, dt) of the solver's current factorisation
         self._order_version = 0
@@ -99,12 +100,20 @@ class ImplicitTheta:
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
         return state_courant_dt(state, self.control)
 
+    def _new_ceiling(self) -> CutCeiling:
+        return CutCeiling(self.dt_growth, self.cut_hold, work_ratio=self.regrowth_work_ratio)
+
     def restore_step_control(self, series: dict) -> None:
         """The step ceiling a resumed run had at its snapshot, replayed from the run file's
-        time series of the steps up to it (dt, rejected_steps, dt_courant)."""
-        self._ceiling = CutCeiling(self.dt_growth, self.cut_hold)
+        time series of the steps up to it (dt, rejected_steps, dt_courant, and the work
+        newton_iterations + linear_iterations where recorded)."""
+        self._ceiling = self._new_ceiling()
+        work = None
+        if "newton_iterations" in series and "linear_iterations" in series:
+            work = np.asarray(series["newton_iterations"], dtype=float) + np.asarray(series["linear_iterations"],
+                                                                                       dtype=float)
         self._ceiling.replay(series["dt"], series["rejected_steps"],
-                             self.courant_multiple * np.asarray(series["dt_courant"], dtype=float))
+                             self.courant_multiple * np.asarray(series["dt_courant"], dtype=float), work)
 
     # -- neighbour list and Jacobian pattern frozen over a step -----------------------
     def _ensure_list(self, pos: np.ndarray, h: np.ndarray, skin: float | None = None) -> None:
@@ -145,7 +154,7 @@ class ImplicitTheta:
             if dt < MIN_DT_FRACTION * dt_courant:
                 raise ConvergenceFailure(f"Newton failed to converge down to dt = {dt:.3e} "
                                            f"({result.reason})")
-        self._ceiling.record(dt, rejected > 0, target)
+        self._ceiling.record(dt, rejected > 0, target, work=iterations + linear)
         p = state.particles
         state.time += dt
         state.step += 1
