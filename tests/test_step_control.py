@@ -176,3 +176,18 @@ def test_replay_with_work_restores_the_live_ceiling_after_every_step():
         c = CutCeiling(2.0, hold=2, work_ratio=1.0)
         c.replay(cols["dt"][:k + 1], cols["rejected"][:k + 1], cols["target"][:k + 1], cols["work"][:k + 1])
         assert (c.cap, c.steps_left, c.next_hold, c.held_rate, c.limit()) == run["state"][k - 1]
+
+
+def test_implicit_integrator_replays_the_work_of_a_run_series(tmp_path):
+    from isfaa.run.runner import make_integrator, plan_run
+
+    job = plan_run("freefall", [{"n": 300, "integrator": "implicit", "courant_multiple": 4.0,
+                                 "regrowth_work_ratio": 1.0}], tmp_path / "r", force=False)
+    integ = make_integrator(job.scene.build(job.values), job.values)
+    nan = np.nan
+    # cut to 1 dt_C, held twice at 10 iterations per step, regrowth to 2 dt_C at 50: undone
+    series = {"dt": np.array([nan, 0.01, 0.01, 0.01, 0.02]), "rejected_steps": np.array([nan, 2.0, 0, 0, 0]),
+              "dt_courant": np.full(5, 0.01), "newton_iterations": np.array([nan, 9.0, 2, 2, 5]),
+              "linear_iterations": np.array([nan, 40.0, 8, 8, 45])}
+    integ.restore_step_control(series)
+    assert integ._ceiling.limit() == pytest.approx(0.01) and integ._ceiling.steps_left == 4
