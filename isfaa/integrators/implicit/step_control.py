@@ -12,7 +12,7 @@ gives the plain regrowth by ``growth`` per step.
 
 A regrowth can also converge and still not pay: on the 2000-particle white dwarf at
 K = 1000 a held 0.75 s step costs ~40 GMRES iterations, its regrowth to 1.5 s 460 (14
-Newton iterations), 3x the work per simulated second.  With ``work_ratio`` > 0 a regrowth
+Newton iterations), 6x the work per simulated second.  With ``work_ratio`` > 0 a regrowth
 whose work per unit time, (Newton + GMRES iterations) / dt, exceeds ``work_ratio`` times
 that of the last held step counts as failed although it is kept: dt returns to the held
 value and the next hold doubles, as after a rejected regrowth (a work-per-time step
