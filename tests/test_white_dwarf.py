@@ -210,13 +210,12 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     # from the same relaxed star.  At N = 1000 the star itself oscillates at the ~1 %
     # level in rho_c (relaxation probe E_kin ~9e-5 |E_grav|), so the implicit run is held
     # to the explicit one: rho_c within 1 % of it, E_kin and the energy drift within the
-    # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity, Cullen-Dehnen switch):
-    # rho_c 5.311e7 against the explicit 5.313e7; 7 steps of dt = 0.375 s (one of 0.75 s),
-    # i.e. 32-35 dt_Courant (65 for the long one), three of them cut from K = 100 after
-    # Newton stalled, 3-16 Newton and up to ~50 GMRES iterations per step.  Newton's limit
-    # is a physical step of ~0.4-0.75 s (~0.3-0.5 t_dyn): before the time-step control
-    # took alpha and beta as given (dt_Courant was 1.55x smaller), the same steps read as
-    # 50 dt_Courant.
+    # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity, Cullen-Dehnen switch,
+    # 2026-12-18, the scene's newton_tol 1e-5): rho_c 5.307e7 against the explicit 5.313e7;
+    # 5 steps, three of 0.75 s (64-69 dt_Courant), then one cut to 0.375 s (33-35), 3-15
+    # Newton and 11-161 GMRES iterations per step (at newton_tol 1e-7: the same steps, 36
+    # Newton and 323 GMRES iterations in all against 31 and 312).  Newton's limit is a
+    # physical step of ~0.4-0.75 s (~0.3-0.5 t_dyn).
     common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
     ref = _run_wd(tmp_path, "explicit", **common).summary
     rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,
@@ -227,7 +226,7 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     assert np.median(series["dt_over_dt_courant"][1:]) >= 30
     assert s["rho_c_final"] == pytest.approx(ref["rho_c_final"], rel=1e-2)
     assert s["e_kin_max_over_e_grav"] <= 1e-3 and s["energy_drift_over_e_grav"] <= 1e-3
-    assert np.all(series["newton_residual"][1:] < 1e-7)  # every step converged to newton_tol
+    assert np.all(series["newton_residual"][1:] < rec.parameters["newton_tol"])  # every step converged
 
 
 def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_path):

@@ -72,6 +72,17 @@ WHITE_DWARF_PARAMS = {
     # the Euler prediction overshoots at K = 100 (N = 1000, 3 s: 4 step cuts against 2)
     "newton_predictor": Param(False, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),
+    # a star in equilibrium carries velocity noise ~3e-3 c_s (E_kin ~ 1e-5 |E_grav|), so a
+    # residual of 1e-7 c_s is wasted work: at 1e-5 each step's u error is <= 1e-5 u, and even
+    # if it added up over 100 steps the energy drift stays below 1e-3 E_int, the issue's
+    # tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES per step against 3.0 / 28 at
+    # 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
+    "newton_tol": Param(1e-5, float, "", "Newton tolerance on the scaled residual (max norm)", positive=True),
+    # a regrowth after a cut that converges at several times the held step's work per
+    # simulated second is undone (N = 2000, K = 1000: 29 % less work at newton_tol 1e-4)
+    "regrowth_work_ratio": Param(1.0, float, "", "implicit: a converged regrowth after a cut whose (Newton + "
+                                 "GMRES iterations) per unit time exceed this x that of the last held step "
+                                 "counts as failed: dt returns to the held value (0: off)", minimum=0.0),
 }
 
 # everything that changes the relaxed particle model (the cache key)
