@@ -81,39 +81,60 @@ def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
 @nb.njit(cache=True, parallel=True)
 def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node, kind, g_const, force_tab, q_max):
     """T_i from a frozen tree walk (sorted inputs as ``tree_plan.frozen_walk``; result in the
-    original order): monopole of each accepted node, the softened pair law for opened leaves."""
+    original order): monopole of each accepted node, the softened pair law for opened leaves.
+    Each target's six components are summed in registers and stored once (the terms of a
+    term-by-term sum into ``out``, in its order; symmetric by construction)."""
     n = pos.shape[0]
     out = np.zeros((n, 3, 3))
     n_groups = groups.size - 1
     for g in nb.prange(n_groups):
-        dx = np.empty(3)
         for t in range(groups[g], groups[g + 1]):
-            i = order[t]
+            xt, yt, zt, et = pos[t, 0], pos[t, 1], pos[t, 2], eps[t]
+            txx = txy = txz = tyy = tyz = tzz = 0.0
             for e in range(offsets[g], offsets[g + 1]):
                 k = node[e]
                 if kind[e] == MULTIPOLE:
-                    r2 = 0.0
-                    for a in range(3):
-                        dx[a] = pos[t, a] - nodes[k, NODE_COM + a]
-                        r2 += dx[a] * dx[a]
+                    dx = xt - nodes[k, NODE_COM]
+                    dy = yt - nodes[k, NODE_COM + 1]
+                    dz = zt - nodes[k, NODE_COM + 2]
+                    r2 = dx * dx + dy * dy + dz * dz
                     r = np.sqrt(r2)
-                    inv3 = 1.0 / (r2 * r)
-                    inv5 = inv3 / r2
+                    phi = 1.0 / (r2 * r)
+                    cr = -3.0 * (phi / r2)
                     mk = nodes[k, NODE_MASS]
-                    for a in range(3):
-                        for b in range(3):
-                            out[i, a, b] -= mk * ((inv3 if a == b else 0.0) - 3.0 * inv5 * dx[a] * dx[b])
+                    txx -= mk * (phi + cr * dx * dx)
+                    txy -= mk * (cr * dx * dy)
+                    txz -= mk * (cr * dx * dz)
+                    tyy -= mk * (phi + cr * dy * dy)
+                    tyz -= mk * (cr * dy * dz)
+                    tzz -= mk * (phi + cr * dz * dz)
                 else:
                     for j in range(start[k], end[k]):
                         if j == t:
                             continue
-                        r2 = 0.0
-                        for a in range(3):
-                            dx[a] = pos[t, a] - pos[j, a]
-                            r2 += dx[a] * dx[a]
+                        dx = xt - pos[j, 0]
+                        dy = yt - pos[j, 1]
+                        dz = zt - pos[j, 2]
+                        r2 = dx * dx + dy * dy + dz * dz
                         if r2 > 0.0:
-                            _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[t] + eps[j]), 3, force_tab, q_max)
-    return out * g_const
+                            r = np.sqrt(r2)
+                            phi, phi_r = pair_force_derivatives(r, r2, 0.5 * (et + eps[j]), 3, force_tab, q_max)
+                            cr = phi_r / r
+                            m = mass[j]
+                            txx -= m * (phi + cr * dx * dx)
+                            txy -= m * (cr * dx * dy)
+                            txz -= m * (cr * dx * dz)
+                            tyy -= m * (phi + cr * dy * dy)
+                            tyz -= m * (cr * dy * dz)
+                            tzz -= m * (phi + cr * dz * dz)
+            i = order[t]
+            out[i, 0, 0] = g_const * txx
+            out[i, 0, 1] = out[i, 1, 0] = g_const * txy
+            out[i, 0, 2] = out[i, 2, 0] = g_const * txz
+            out[i, 1, 1] = g_const * tyy
+            out[i, 1, 2] = out[i, 2, 1] = g_const * tyz
+            out[i, 2, 2] = g_const * tzz
+    return out
 
 
 @nb.njit(cache=True, parallel=True)
