@@ -51,6 +51,7 @@ class RateContext:
     omega_derivs: tuple | None = None  # (dOmega/drho, dOmega/dr per pair) while a Jacobian is assembled
     record_switch: bool = True  # rates carry div v, curl v for a viscosity switch (see ``evaluate``)
     gravity_plan: object | None = None  # a tree walk frozen over an implicit step (``TreeGravity.freeze``)
+    gravity_acc: np.ndarray | None = None  # gravity's pull at this state, once evaluated (its Jacobian reads it)
 
 
 @dataclass(frozen=True)

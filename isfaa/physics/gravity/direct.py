@@ -128,6 +128,7 @@ class SoftenedGravity(ABC):
         acc, phi = self._pull(ctx, self.softening_lengths(ctx.particles))
         rates.acc += acc
         rates.potential[:] = phi
+        ctx.gravity_acc = acc
 
     def _pull(self, ctx, eps):
         p = ctx.particles
@@ -159,7 +160,8 @@ class SoftenedGravity(ABC):
             near = (ctx.particles.pos, p.mass, eps, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
                     tab.force, tab.q_max)
             tidal_far = self.tidal_tensors(ctx, eps) - neighbour_tidal(*near)
-            acc_far = self._pull(ctx, eps)[0] - neighbour_accelerations(*near)
+            pull = ctx.gravity_acc if getattr(ctx, "gravity_acc", None) is not None else self._pull(ctx, eps)[0]
+            acc_far = pull - neighbour_accelerations(*near)
             centre = np.average(p.pos, axis=0, weights=p.mass)
             add_spherical_far_field(p.pos, centre, tidal_far, acc_far, dxdv, jac.blocks, jac.diag_slot)
 
