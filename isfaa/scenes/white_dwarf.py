@@ -12,14 +12,14 @@ Cold-limit reference (GUIDE section 4, mu_e = 2): 1.2 Msun -> rho_c 1.18e8 g/cc,
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
 
 from ..integrators.state import NumericalInstability
 from ..io.gadget import SnapshotUnits
-from ..params import Param, ParameterError
+from ..params import COMMON, Param, ParameterError
 from ..particles.particle_set import Domain, ParticleSet
 from ..physics.density import consistent_density, smoothing_length
 from ..physics.eos.base import EOSRangeError
@@ -73,16 +73,15 @@ WHITE_DWARF_PARAMS = {
     "newton_predictor": Param(False, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),
     # a star in equilibrium carries velocity noise ~3e-3 c_s (E_kin ~ 1e-5 |E_grav|), so a
-    # residual of 1e-7 c_s is wasted work: at 1e-5 each step's u error is <= 1e-5 u, and even
-    # if it added up over 100 steps the energy drift stays below 1e-3 E_int, the issue's
-    # tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES per step against 3.0 / 28 at
-    # 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
-    "newton_tol": Param(1e-5, float, "", "Newton tolerance on the scaled residual (max norm)", positive=True),
+    # residual of 1e-7 c_s is wasted work: at 1e-5 each step's residual in u is <= 1e-5 u,
+    # and even if such errors added up over 100 steps the energy drift would stay at 1e-3
+    # E_int, inside the tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES
+    # per step against 3.0 / 28 at 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
+    "newton_tol": replace(COMMON["newton_tol"], default=1e-5),
     # a regrowth after a cut that converges at several times the held step's work per
-    # simulated second is undone (N = 2000, K = 1000: 29 % less work at newton_tol 1e-4)
-    "regrowth_work_ratio": Param(1.0, float, "", "implicit: a converged regrowth after a cut whose (Newton + "
-                                 "GMRES iterations) per unit time exceed this x that of the last held step "
-                                 "counts as failed: dt returns to the held value (0: off)", minimum=0.0),
+    # simulated second is undone (N = 2000, K = 1000: 39 % less work at newton_tol 1e-4,
+    # 21 % at 1e-7)
+    "regrowth_work_ratio": replace(COMMON["regrowth_work_ratio"], default=1.0),
 }
 
 # everything that changes the relaxed particle model (the cache key)
