@@ -88,9 +88,10 @@ def _cmd_scenes(args) -> int:
         return 0
     for name, info in out.items():
         print(f"{name}: {info['description']}\n  physics: {', '.join(info['physics'])}")
+        width = max(len(k) for k in info["parameters"])
         for k, p in info["parameters"].items():
             unit = f" [{p['unit']}]" if p["unit"] else ""
-            print(f"  {k:<17} = {p['default']!s:<14} {p['doc']}{unit}")
+            print(f"  {k:<{width}} = {p['default']!s:<14} {p['doc']}{unit}")
     return 0
 
 
