@@ -78,6 +78,13 @@ def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
     return out * g_const
 
 
+@nb.njit(cache=True, inline="always")
+def _tidal_terms(m, phi, cr, dx, dy, dz):
+    """The six components of m [Phi I + (Phi_r / r) dx dx^T] (xx, xy, xz, yy, yz, zz)."""
+    return (m * (phi + cr * dx * dx), m * (cr * dx * dy), m * (cr * dx * dz),
+            m * (phi + cr * dy * dy), m * (cr * dy * dz), m * (phi + cr * dz * dz))
+
+
 @nb.njit(cache=True, parallel=True)
 def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node, kind, g_const, force_tab, q_max):
     """T_i from a frozen tree walk (sorted inputs as ``tree_plan.frozen_walk``; result in the
@@ -101,13 +108,9 @@ def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node
                     r = np.sqrt(r2)
                     phi = 1.0 / (r2 * r)
                     cr = -3.0 * (phi / r2)
-                    mk = nodes[k, NODE_MASS]
-                    txx -= mk * (phi + cr * dx * dx)
-                    txy -= mk * (cr * dx * dy)
-                    txz -= mk * (cr * dx * dz)
-                    tyy -= mk * (phi + cr * dy * dy)
-                    tyz -= mk * (cr * dy * dz)
-                    tzz -= mk * (phi + cr * dz * dz)
+                    axx, axy, axz, ayy, ayz, azz = _tidal_terms(nodes[k, NODE_MASS], phi, cr, dx, dy, dz)
+                    txx, txy, txz = txx - axx, txy - axy, txz - axz
+                    tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
                 else:
                     for j in range(start[k], end[k]):
                         if j == t:
@@ -119,14 +122,9 @@ def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node
                         if r2 > 0.0:
                             r = np.sqrt(r2)
                             phi, phi_r = pair_force_derivatives(r, r2, 0.5 * (et + eps[j]), 3, force_tab, q_max)
-                            cr = phi_r / r
-                            m = mass[j]
-                            txx -= m * (phi + cr * dx * dx)
-                            txy -= m * (cr * dx * dy)
-                            txz -= m * (cr * dx * dz)
-                            tyy -= m * (phi + cr * dy * dy)
-                            tyz -= m * (cr * dy * dz)
-                            tzz -= m * (phi + cr * dz * dz)
+                            axx, axy, axz, ayy, ayz, azz = _tidal_terms(mass[j], phi, phi_r / r, dx, dy, dz)
+                            txx, txy, txz = txx - axx, txy - axy, txz - axz
+                            tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
             i = order[t]
             out[i, 0, 0] = g_const * txx
             out[i, 0, 1] = out[i, 1, 0] = g_const * txy
