@@ -98,6 +98,9 @@ COMMON = {
     "newton_tol": Param(1e-7, float, "", "Newton tolerance on the scaled residual (max norm)", positive=True),
     "newton_predictor": Param(True, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),
+    "newton_reflected_start": Param(False, bool, "", "also try the start v_1 = -(1 - theta) / theta v_0, "
+                                    "positions unchanged (the end state of an oscillation with omega dt >> 1), "
+                                    "and start Newton from whichever start has the smaller residual"),
     "newton_max_iter": Param(12, int, "", "Newton iterations before the step is rejected", minimum=1),
     "newton_rate_abort": Param(False, bool, "", "reject a step as soon as Newton's contraction rate over the "
                                "last two iterations predicts |F| above newton_tol after newton_max_iter"),

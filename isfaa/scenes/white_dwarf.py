@@ -82,6 +82,10 @@ WHITE_DWARF_PARAMS = {
     # simulated second is undone (N = 2000, K = 1000: 39 % less work at newton_tol 1e-4,
     # 21 % at 1e-7)
     "regrowth_work_ratio": replace(COMMON["regrowth_work_ratio"], default=1.0),
+    # beyond ~t_dyn / 10 every mode of the star has omega dt >> 1 and the centred scheme
+    # turns it by ~pi per step: the reflected start's residual is 3-8x smaller than y0's
+    # (N = 1e4, K = 1000, 0.375 s steps: 5e-2 against 1.2-2.5e-1), for one residual a step
+    "newton_reflected_start": replace(COMMON["newton_reflected_start"], default=True),
 }
 
 # everything that changes the relaxed particle model (the cache key)

@@ -10,6 +10,11 @@ of GMRES on the exact Jacobian-vector product
 cheaper at large N, by the inverses of the per-particle diagonal blocks (block Jacobi:
 no fill, O(N); enough while a step spans a few kernel radii of signal travel, K ~ 10)
 or a symmetric block Gauss-Seidel sweep built on them (block SGS, ``linear.py``).
+There a reused preconditioner is refreshed only when GMRES runs out of iterations or the
+direction gives no descent, not on slow contraction: with the exact J v, the
+preconditioner's age changes GMRES's count, never Newton's contraction, which is set by
+the forcing term (2000-particle white dwarf, K = 1000, Eisenstat-Walker: 3 of 4 Newton
+iterations refreshed it at ``reuse_ratio`` 0.3, for the same GMRES counts, 21-23 per step).
 All norms are of the scaled residual F / scale, the line search's too.  (Its 2-norm, the
 merit every inexact-Newton direction descends, was tried as the line-search merit: it
 saved a K = 100 step of the 1e4 white dwarf that stalled at max |F| 9.5e-7, but hopeless
@@ -72,6 +77,7 @@ class NewtonOptions:
                                      # used all krylov_maxiter iterations without reaching krylov_tol
     preconditioner: str = "pardiso"  # "pardiso" | "block-jacobi" | "block-sgs" (these two newton-krylov only)
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
+    reflected_start: bool = False  # or from the reflected start of an omega dt >> 1 mode, if its residual is smaller
     rate_abort: bool = False   # give up once the contraction rate predicts no convergence within max_iter
 
     def __post_init__(self) -> None:
@@ -168,8 +174,8 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
             break
         y, f, new_norm = found
         fresh = False
-        if opts.reuse != "iteration" and new_norm > opts.reuse_ratio * norm:
-            factored = False  # slow contraction: refresh the factorisation
+        if opts.reuse != "iteration" and opts.solver != "newton-krylov" and new_norm > opts.reuse_ratio * norm:
+            factored = False  # modified Newton contracting slowly: refresh the factorisation
         norm = new_norm
         res.norms.append(norm)
         res.iterations = it

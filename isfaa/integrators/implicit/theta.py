@@ -8,7 +8,13 @@ theta = 1 backward Euler (L-stable).  Newton matrix J = I - theta dt df/dy, asse
 from the enabled terms' analytic blocks over a neighbour list frozen for the step.
 Newton starts from y_0, or (``NewtonOptions.predictor``) from the explicit Euler
 prediction y_0 + dt f(y_0): closer for dynamical flows (Sedov at K = 20: 4x faster,
-fewer cuts), farther for a star in equilibrium, where f(y_0) is mostly noise.
+fewer cuts), farther for a star in equilibrium, where f(y_0) is mostly noise.  With
+``NewtonOptions.reflected_start`` Newton starts from whichever of that start and the
+reflected one has the smaller residual.  The reflected start is the end state of an
+oscillation with omega dt >> 1: the theta-method's amplification tends to
+-(1 - theta) / theta, so v_1 = -(1 - theta) / theta v_0 with the positions unchanged
+(u, rho at y_0).  At dt beyond the dynamical time every mode of a star in equilibrium is
+such a mode.
 
 A step whose solution outran the frozen list is solved again on a list rebuilt around that
 solution (twice the skin each time), starting from whichever of the old solution and the
@@ -203,6 +209,8 @@ class ImplicitTheta:
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
             first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
+            if self.newton.reflected_start:
+                first = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
             if start is None:
                 start = first
             elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
@@ -258,8 +266,8 @@ class ImplicitTheta:
 class StepResidual:
     """F(y) = y - y0 - dt [(1 - theta) f(x0) + theta f(x)] of the step of length dt from
     ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
-    evaluation's unknowns ``y``, trial state ``q``, ``rates`` and context ``ctx`` (what the
-    Jacobian and the step's end read).  ``final=True`` also records a viscosity switch's
+    evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
+    Jacobian and the step's end read) and residual, returned again for the same y.  ``final=True`` also records a viscosity switch's
     div v (only the solution needs it).  Tree gravity is walked with the interaction lists
     frozen at the step's start (``Physics.freeze_gravity``): a fresh walk jumps where nodes
     cross their opening radius, ~1000x Newton's tolerance at N = 1e4."""
@@ -272,16 +280,19 @@ class StepResidual:
         self.explicit_part = _pack(p0) + dt * (1.0 - theta) * _pack_rates(f0)
         self.drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
-        self.y = self.q = self.rates = self.ctx = None
+        self.y = self.q = self.rates = self.ctx = self.f = None
 
     def __call__(self, y: np.ndarray, final: bool = False) -> np.ndarray:
         y = y.reshape(self.explicit_part.shape)
+        if not final and self.f is not None and np.array_equal(y, self.y):
+            return self.f.copy()
         q = self.integ._trial(self.p0, self.drift0, y, self.theta_dt)
         check_state(q, self.t_end)
         rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final,
                                           gravity_plan=self.gravity_plan)
-        self.y, self.q, self.rates, self.ctx = y, q, rates, ctx
-        return (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
+        self.y, self.q, self.rates, self.ctx = y.copy(), q, rates, ctx
+        self.f = (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
+        return self.f.copy()
 
 
 def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
@@ -290,6 +301,21 @@ def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
         return scaled_norm(residual(y), scale.ravel())
     except (NumericalInstability, EOSRangeError):
         return np.inf
+
+
+def _smaller_residual(residual, scale: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Whichever of the unknowns a and b has the smaller scaled residual (a on a tie);
+    b is evaluated last, so ``residual`` holds its evaluation when b wins."""
+    norm_a = _residual_norm(residual, a, scale)
+    return b if _residual_norm(residual, b, scale) < norm_a else a
+
+
+def _reflected(y0: np.ndarray, theta: float, dim: int) -> np.ndarray:
+    """Start of a mode with omega dt >> 1: v_1 = -(1 - theta) / theta v_0, which keeps
+    r_1 = r_0 + dt [(1 - theta) v_0 + theta v_1] = r_0; u and rho as at y_0."""
+    y = y0.copy()
+    y[:, :dim] *= -(1.0 - theta) / theta
+    return y
 
 
 def _predictor(y0: np.ndarray, f0: np.ndarray, dt: float, dim: int) -> np.ndarray:
