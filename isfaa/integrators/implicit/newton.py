@@ -12,9 +12,11 @@ no fill, O(N); enough while a step spans a few kernel radii of signal travel, K 
 or a symmetric block Gauss-Seidel sweep built on them (block SGS, ``linear.py``).
 There a reused preconditioner is refreshed only when GMRES runs out of iterations or the
 direction gives no descent, not on slow contraction: with the exact J v, the
-preconditioner's age changes GMRES's count, never Newton's contraction, which is set by
-the forcing term (2000-particle white dwarf, K = 1000, Eisenstat-Walker: 3 of 4 Newton
-iterations refreshed it at ``reuse_ratio`` 0.3, for the same GMRES counts, 21-23 per step).
+preconditioner's age changes GMRES's count, never Newton's contraction, which the forcing
+term sets.  White dwarf at K = 1000 with Eisenstat-Walker forcing: at ``reuse_ratio`` 0.3,
+3 of 4 Newton iterations refreshed it; without, N = 2000 kept the same 21-23 GMRES per
+step, N = 1e4 (0.375 s steps) took ~25 against ~22 and saved two Jacobians and set-ups
+(~5 s) per step.
 All norms are of the scaled residual F / scale, the line search's too.  (Its 2-norm, the
 merit every inexact-Newton direction descends, was tried as the line-search merit: it
 saved a K = 100 step of the 1e4 white dwarf that stalled at max |F| 9.5e-7, but hopeless
