@@ -211,11 +211,12 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     # level in rho_c (relaxation probe E_kin ~9e-5 |E_grav|), so the implicit run is held
     # to the explicit one: rho_c within 1 % of it, E_kin and the energy drift within the
     # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity, Cullen-Dehnen switch,
-    # 2026-12-18, the scene's newton_tol 1e-5): rho_c 5.307e7 against the explicit 5.313e7;
-    # 5 steps, three of 0.75 s (64-69 dt_Courant), then one cut to 0.375 s (33-35), 3-15
-    # Newton and 11-161 GMRES iterations per step (at newton_tol 1e-7: the same steps, 36
-    # Newton and 323 GMRES iterations in all against 31 and 312).  Newton's limit is a
-    # physical step of ~0.4-0.75 s (~0.3-0.5 t_dyn).
+    # 2026-12-18, the scene's newton_tol 1e-5 and reflected start): rho_c 5.307e7 against
+    # the explicit 5.313e7; 5 steps, three of 0.75 s (64-69 dt_Courant), then one cut to
+    # 0.375 s (33-35), 3-15 Newton and 12-109 GMRES iterations per step, 32 and 220 in all
+    # (before the reflected start and the Newton-Krylov refresh change: the same steps, 31
+    # and 312; at newton_tol 1e-7: 36 and 323).  Newton's limit is a physical step of
+    # ~0.4-0.75 s (~0.3-0.5 t_dyn).
     common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
     ref = _run_wd(tmp_path, "explicit", **common).summary
     rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,
