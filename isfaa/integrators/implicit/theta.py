@@ -209,10 +209,10 @@ class ImplicitTheta:
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
             first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
-            if self.newton.reflected_start:
-                first = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
             if start is None:
                 start = first
+                if self.newton.reflected_start:
+                    start = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
             elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
                 start = first  # the step outran its list by far: the old solution is the worse start
             result = newton_solve(residual, lambda y: jacobian(y.reshape(y0.shape)),
@@ -267,8 +267,8 @@ class StepResidual:
     """F(y) = y - y0 - dt [(1 - theta) f(x0) + theta f(x)] of the step of length dt from
     ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
-    Jacobian and the step's end read) and residual, returned again for the same y.  ``final=True`` also records a viscosity switch's
-    div v (only the solution needs it).  Tree gravity is walked with the interaction lists
+    Jacobian and the step's end read) and residual ``f``, returned again for the same y.
+    ``final=True`` also records a viscosity switch's div v (only the solution needs it).  Tree gravity is walked with the interaction lists
     frozen at the step's start (``Physics.freeze_gravity``): a fresh walk jumps where nodes
     cross their opening radius, ~1000x Newton's tolerance at N = 1e4."""
 
