@@ -154,7 +154,9 @@ def test_reflected_start_is_taken_where_omega_dt_is_large_and_changes_no_solutio
     # dt = 2 is ~150 dt_Courant and omega dt = 12.6 for the wave (c_s = 1, wavelength 1):
     # the trapezoidal rule turns the wave's phase by 2 atan(omega dt / 2) = 0.90 pi per step,
     # near the reflection (pi) the start v_1 = -v_0 assumes, far from y_0 (no turn).  Measured
-    # second step: start residual 0.105 from y_0, 0.056 reflected; 7 Newton iterations -> 6.
+    # second step: start residual 0.91 from y_0, 0.083 reflected; the step outruns its list,
+    # and on the rebuilt list 0.105 from y_0 (the old solution is worse), 0.056 reflected;
+    # 7 Newton iterations in all -> 6.
     # At dt = 0.05 (omega dt = 0.3) y_0 is the better start and is kept: the same iterations.
     def run(dt, reflected):
         integ, state = _wave_integrator(0.5, NewtonOptions(tol=1e-10, predictor=False,

@@ -209,10 +209,10 @@ class ImplicitTheta:
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
             first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
+            if self.newton.reflected_start:  # on a rebuild pass too: measured to win there
+                first = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
             if start is None:
                 start = first
-                if self.newton.reflected_start:
-                    start = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
             elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
                 start = first  # the step outran its list by far: the old solution is the worse start
             result = newton_solve(residual, lambda y: jacobian(y.reshape(y0.shape)),
