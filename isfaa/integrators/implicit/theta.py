@@ -209,12 +209,12 @@ class ImplicitTheta:
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
             first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
-            if self.newton.reflected_start:  # on a rebuild pass too: measured to win there
-                first = _smaller_residual(residual, scale, first, _reflected(y0, theta, dim))
-            if start is None:
-                start = first
-            elif _residual_norm(residual, first, scale) < _residual_norm(residual, start, scale):
-                start = first  # the step outran its list by far: the old solution is the worse start
+            # a rebuild pass keeps the old solution unless the step outran its list by far;
+            # the reflected start competes on a rebuild pass too (measured to win there)
+            candidates = [first] if start is None else [start, first]
+            if self.newton.reflected_start:
+                candidates.append(_reflected(y0, theta, dim))
+            start = _best_start(residual, scale, candidates)
             result = newton_solve(residual, lambda y: jacobian(y.reshape(y0.shape)),
                                   start.ravel(), scale.ravel(), self.solver, self.newton,
                                   factored=self._reusable_factor(jac, dt))
@@ -268,9 +268,10 @@ class StepResidual:
     ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
     Jacobian and the step's end read) and residual ``f``, returned again for the same y.
-    ``final=True`` also records a viscosity switch's div v (only the solution needs it).  Tree gravity is walked with the interaction lists
-    frozen at the step's start (``Physics.freeze_gravity``): a fresh walk jumps where nodes
-    cross their opening radius, ~1000x Newton's tolerance at N = 1e4."""
+    ``final=True`` also records a viscosity switch's div v (only the solution needs it).
+    Tree gravity is walked with the interaction lists frozen at the step's start
+    (``Physics.freeze_gravity``): a fresh walk jumps where nodes cross their opening
+    radius, ~1000x Newton's tolerance at N = 1e4."""
 
     def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList) -> None:
         p0, f0, theta = state.particles, state.rates, integ.theta
@@ -303,11 +304,14 @@ def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
         return np.inf
 
 
-def _smaller_residual(residual, scale: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Whichever of the unknowns a and b has the smaller scaled residual (a on a tie);
-    b is evaluated last, so ``residual`` holds its evaluation when b wins."""
-    norm_a = _residual_norm(residual, a, scale)
-    return b if _residual_norm(residual, b, scale) < norm_a else a
+def _best_start(residual, scale: np.ndarray, candidates: list) -> np.ndarray:
+    """The candidate unknowns with the smallest scaled residual, the earlier on a tie; a
+    single candidate is returned unevaluated.  Each is evaluated once (``StepResidual``
+    returns the last evaluation again, so a winner evaluated last costs nothing more)."""
+    if len(candidates) == 1:
+        return candidates[0]
+    norms = [_residual_norm(residual, y, scale) for y in candidates]
+    return candidates[int(np.argmin(norms))]
 
 
 def _reflected(y0: np.ndarray, theta: float, dim: int) -> np.ndarray:
