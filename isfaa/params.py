@@ -101,6 +101,10 @@ COMMON = {
     "newton_reflected_start": Param(False, bool, "", "also try the start v_1 = -(1 - theta) / theta v_0, "
                                     "positions unchanged (the end state of an oscillation with omega dt >> 1), "
                                     "and start Newton from whichever start has the smaller residual"),
+    "newton_merit": Param("max", str, "", "line-search merit: max |F / scale| (max), or |F / scale|_2 (l2), "
+                          "which every inexact-Newton direction descends; with l2 an attempt also stops when "
+                          "max |F| has not fallen over two iterations (convergence is judged in the max norm)",
+                          choices=("max", "l2")),
     "newton_max_iter": Param(12, int, "", "Newton iterations before the step is rejected", minimum=1),
     "newton_rate_abort": Param(False, bool, "", "reject a step as soon as Newton's contraction rate over the "
                                "last two iterations predicts |F| above newton_tol after newton_max_iter"),

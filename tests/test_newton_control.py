@@ -126,3 +126,53 @@ def test_rate_abort_stops_linear_convergence_that_cannot_reach_tol(c, rate_abort
     assert res.converged is converged and res.iterations == iterations
     if rate_abort and not converged:
         assert "predicted not to converge" in res.reason
+
+
+class _Rotating:
+    """Direct 'solver' on F(y) = y + 1 (Jacobian I) whose step maps F to c R F, R the rotation
+    by ``angle``: dy = (c R - I) F.  Every step shrinks |F|_2 by c, while max |F| can rise,
+    as an inexact-Newton direction (GMRES stops on the 2-norm) can make it."""
+    factorizations = 0
+
+    def __init__(self, c, angle):
+        cos, sin = np.cos(angle), np.sin(angle)
+        self.b = c * np.array([[cos, -sin], [sin, cos]])
+
+    def factorize(self, a, pattern):
+        self.factorizations += 1
+
+    def solve(self, rhs):  # rhs = -F, returns (c R - I) F
+        return (np.eye(2) - self.b) @ rhs
+
+
+def _rotating_solve(c, angle, merit):
+    opts = NewtonOptions(reuse="iteration", merit=merit, max_iter=40, tol=1e-3)
+    return newton_solve(lambda y: y + 1.0, lambda y: (None, None), np.zeros(2), np.ones(2), _Rotating(c, angle), opts)
+
+
+def test_l2_merit_takes_a_step_that_raises_the_max_norm():
+    # F_0 = (1, 1); a 45-degree turn at c = 0.8 gives F_1 = (0, 1.13): |F|_2 1.41 -> 1.13 but
+    # max |F| 1 -> 1.13, and every shorter try (1 - lambda + ..., 1 + 0.13 lambda) also
+    # raises the max norm, so the max merit finds no decrease; the l2 merit converges with
+    # max |F_k| = 0.8^k max |R^k F_0|, which is 0.8^k at even k and 1.41 * 0.8^k at odd k:
+    # first below 1e-3 at k = 32 (7.9e-4; k = 31 gives 1.4e-3)
+    stuck = _rotating_solve(0.8, np.pi / 4, "max")
+    assert not stuck.converged and stuck.iterations == 1 and "no decrease" in stuck.reason
+    res = _rotating_solve(0.8, np.pi / 4, "l2")
+    assert res.converged and res.norms[1] > res.norms[0]
+    assert res.iterations == 32 and res.norms[-1] == pytest.approx(0.8 ** 32)
+    assert np.allclose(res.y, -1.0, atol=1e-3)
+
+
+def test_l2_merit_stops_when_the_max_norm_has_not_fallen_over_two_iterations():
+    # a 22.5-degree turn at c = 0.95: max |F| 1 -> 1.24 -> 1.28 (F_2 = 0.9025 (0, 1.41)) while
+    # |F|_2 falls by 0.95 each step: stopped after the second iteration
+    res = _rotating_solve(0.95, np.pi / 8, "l2")
+    assert not res.converged and res.iterations == 2
+    assert "over two iterations" in res.reason
+    assert res.norms[2] == pytest.approx(0.95 ** 2 * np.sqrt(2))
+
+
+def test_unknown_merit_is_refused():
+    with pytest.raises(ValueError, match="newton_merit"):
+        NewtonOptions(merit="l1")

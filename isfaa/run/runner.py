@@ -71,7 +71,8 @@ def _newton_options(values: dict) -> NewtonOptions:
                              values["jacobian_reuse"], krylov_maxiter=values["krylov_maxiter"],
                              krylov_forcing=values["krylov_forcing"],
                              preconditioner=values["preconditioner"], predictor=values["newton_predictor"],
-                             reflected_start=values["newton_reflected_start"], rate_abort=values["newton_rate_abort"])
+                             reflected_start=values["newton_reflected_start"], rate_abort=values["newton_rate_abort"],
+                             merit=values["newton_merit"])
     except ValueError as err:
         raise ParameterError(str(err)) from None
 

@@ -86,6 +86,12 @@ WHITE_DWARF_PARAMS = {
     # turns it by ~pi per step: the reflected start's residual is 3-8x smaller than y0's
     # (N = 1e4, K = 1000, 0.375 s steps: 5e-2 against 1.2-2.5e-1), for one residual a step
     "newton_reflected_start": replace(COMMON["newton_reflected_start"], default=True),
+    # at K = 1000 the max-norm line search stalls on a few rows the inexact-Newton
+    # direction does not lower; the 2-norm merit with the rate abort cut the solver work
+    # 2.5x at N = 2000 (632 against 1575 Newton + GMRES iterations over 15 s) and 1.6x at
+    # 1e4 (1337 against 2126); at K = 100 the same (559 against 566; docs/measurements.md)
+    "newton_merit": replace(COMMON["newton_merit"], default="l2"),
+    "newton_rate_abort": replace(COMMON["newton_rate_abort"], default=True),
 }
 
 # everything that changes the relaxed particle model (the cache key)

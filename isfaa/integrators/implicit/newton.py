@@ -17,11 +17,14 @@ term sets.  White dwarf at K = 1000 with Eisenstat-Walker forcing: at ``reuse_ra
 3 of 4 Newton iterations refreshed it; without, N = 2000 kept the same 21-23 GMRES per
 step, N = 1e4 (0.375 s steps) took ~25 against ~22 and saved two Jacobians and set-ups
 (~5 s) per step.
-All norms are of the scaled residual F / scale, the line search's too.  (Its 2-norm, the
-merit every inexact-Newton direction descends, was tried as the line-search merit: it
-saved a K = 100 step of the 1e4 white dwarf that stalled at max |F| 9.5e-7, but hopeless
-attempts then ran on instead of stopping at "no decrease": 682 s to t = 3 s against
-456 s at K = 100, block SGS.)  An attempt whose GMRES runs out of
+All norms are of the scaled residual F / scale.  Convergence is max |F / scale| < tol;
+the line search's merit is that max norm (``merit="max"``) or the 2-norm (``"l2"``), the
+merit every inexact-Newton direction descends: GMRES reduces |J dy + F|_2, and a step
+that lowers the 2-norm can raise the max norm of a few rows.  With ``"l2"`` an attempt
+whose max norm has not fallen over two iterations is given up, since the line search
+alone let hopeless attempts run on (682 s to t = 3 s against 456 s at K = 100 on the 1e4
+white dwarf, block SGS, before that test; 12 iterations and 802 GMRES for one 1.5 s step
+at 1e4 without it, the max norm 3.1e-2 -> 3.6e-2).  An attempt whose GMRES runs out of
 iterations in ``krylov_exhausted_limit`` consecutive Newton iterations is given up at once:
 with a forcing term that large, inexact Newton converges at best linearly (Eisenstat &
 Walker 1996, SISC 17, 16) and would spend all ``max_iter`` iterations to be rejected anyway
@@ -44,6 +47,7 @@ from .linear import KRYLOV_ONLY, PRECONDITIONERS
 
 
 FORCING = ("constant", "eisenstat-walker")
+MERITS = ("max", "l2")
 EW_GAMMA, EW_ALPHA, EW_MAX = 0.9, 2.0, 0.1  # Eisenstat & Walker 1996, choice 2, capped at 0.1
 
 
@@ -81,8 +85,11 @@ class NewtonOptions:
     predictor: bool = True     # start Newton from the explicit Euler prediction, not y0
     reflected_start: bool = False  # or from the reflected start of an omega dt >> 1 mode, if its residual is smaller
     rate_abort: bool = False   # give up once the contraction rate predicts no convergence within max_iter
+    merit: str = "max"         # line-search merit: "max" (max |F / scale|) | "l2" (|F / scale|_2)
 
     def __post_init__(self) -> None:
+        if self.merit not in MERITS:
+            raise ValueError(f"parameter 'newton_merit' must be one of {', '.join(MERITS)}, got '{self.merit}'")
         if self.krylov_forcing not in FORCING:
             raise ValueError(f"parameter 'krylov_forcing' must be one of {', '.join(FORCING)}, got '{self.krylov_forcing}'")
         if self.preconditioner not in PRECONDITIONERS:
@@ -107,18 +114,27 @@ def scaled_norm(f: np.ndarray, scale: np.ndarray) -> float:
     return float(np.max(np.abs(f / scale)))
 
 
-def _line_search(residual, y, dy, norm0, scale, enabled):
-    """Largest lambda in 1, 1/2, ... 1/64 giving a valid state and a sufficient decrease."""
+def merit_norm(f: np.ndarray, scale: np.ndarray, merit: str) -> float:
+    """The line search's merit: max |F / scale| ("max") or |F / scale|_2 ("l2")."""
+    if merit == "l2":
+        return float(np.linalg.norm(f / scale))
+    return scaled_norm(f, scale)
+
+
+def _line_search(residual, y, dy, merit0, scale, enabled, merit="max"):
+    """Largest lambda in 1, 1/2, ... 1/64 giving a valid state and a sufficient decrease
+    of the merit, m(y + lambda dy) <= (1 - 1e-4 lambda) m(y) (Armijo on the norm, Dennis &
+    Schnabel 1996, sec. 6.3).  Returns (trial, F(trial), merit of the trial)."""
     lam = 1.0
     last = None
     for _ in range(7):
         trial = y + lam * dy
         try:
             f = residual(trial)
-            n = scaled_norm(f, scale)
+            n = merit_norm(f, scale, merit)
             if np.isfinite(n):
                 last = (trial, f, n)
-                if not enabled or n <= (1.0 - 1e-4 * lam) * norm0:
+                if not enabled or n <= (1.0 - 1e-4 * lam) * merit0:
                     return last
         except (NumericalInstability, EOSRangeError):  # trial state off the EOS's domain: shorter step
             pass
@@ -133,6 +149,7 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     y = y0.copy()
     f = residual(y)
     norm = scaled_norm(f, scale)
+    merit = merit_norm(f, scale, opts.merit)
     res = NewtonResult(y, False, 0, [norm])
     fresh = False
     exhausted = 0  # consecutive Newton iterations whose GMRES used every allowed iteration
@@ -160,21 +177,23 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
             res.reason = (f"GMRES did not reach its tolerance (last {eta:.1e}) within krylov_maxiter "
                           f"{opts.krylov_maxiter} in {exhausted} consecutive Newton iterations")
             break
-        found = _line_search(residual, y, dy, norm, scale, opts.line_search)
-        if (found is None or found[2] > norm) and not fresh:
+        found = _line_search(residual, y, dy, merit, scale, opts.line_search, opts.merit)
+        if (found is None or found[2] > merit) and not fresh:
             solver.factorize(*jacobian(y))  # stale factorisation gave no descent: refresh, retry
             fresh = own_factors = True
             dy, k = _linear_step(residual, y, f, scale, solver, opts, eta)
             res.linear_iterations += k
-            found = _line_search(residual, y, dy, norm, scale, opts.line_search)
+            found = _line_search(residual, y, dy, merit, scale, opts.line_search, opts.merit)
         if found is None:
             res.reason = "line search found no valid state"
             break
-        if opts.line_search and found[2] > norm:  # no decrease even with a fresh Jacobian: taking
-            res.iterations = it                      # the shortest try uphill abandons globalisation
-            res.reason = f"no decrease along the Newton direction (|F| {norm:.2e}, shortest try {found[2]:.2e})"
+        if opts.line_search and found[2] > merit:  # no decrease even with a fresh Jacobian: taking
+            res.iterations = it                       # the shortest try uphill abandons globalisation
+            res.reason = (f"no decrease along the Newton direction ({opts.merit} merit {merit:.2e}, "
+                          f"shortest try {found[2]:.2e})")
             break
-        y, f, new_norm = found
+        y, f, merit = found
+        new_norm = scaled_norm(f, scale)
         fresh = False
         if opts.reuse != "iteration" and opts.solver != "newton-krylov" and new_norm > opts.reuse_ratio * norm:
             factored = False  # modified Newton contracting slowly: refresh the factorisation
@@ -183,6 +202,10 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
         res.iterations = it
         if not np.isfinite(norm):
             res.reason = "residual not finite"
+            break
+        if opts.merit == "l2" and opts.line_search and len(res.norms) >= 3 and norm >= res.norms[-3]:
+            res.reason = (f"no decrease of max |F| over two iterations ({res.norms[-3]:.2e} -> {norm:.2e}) "
+                          f"while the l2 merit fell")
             break
         left = opts.max_iter - it
         if opts.rate_abort and norm >= opts.tol and left > 0 and hopeless(res.norms, opts.tol, left):
