@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from isfaa.integrators.implicit.step_control import CutCeiling
+from isfaa.integrators.implicit.step_control import CutCeiling, landing_step
 
 
 def _drive(ceiling, solvable, target, steps):
@@ -191,3 +191,23 @@ def test_implicit_integrator_replays_the_work_of_a_run_series(tmp_path):
               "linear_iterations": np.array([nan, 40.0, 8, 8, 45])}
     integ.restore_step_control(series)
     assert integ._ceiling.limit() == pytest.approx(0.01) and integ._ceiling.steps_left == 4
+
+
+@pytest.mark.parametrize("dt, limit, expected", [
+    (0.3745, 1.5, 0.375),      # 4 steps of 0.375 (0.13 % longer) instead of 4 x 0.3745 and a 2 ms sliver
+    (0.375, 1.5 - 0.75, 0.375),  # divides the interval already
+    (0.2, 0.15, 0.15),         # the output time is nearer than dt
+    (0.3, 1.0, 0.3),           # 3 x 0.3 + 0.1: landing would need 11 % longer steps, more than 2 %
+    (0.5, 1.01, 0.505),        # 2 steps, 1 % longer
+])
+def test_landing_step_avoids_a_sliver_before_the_output_time(dt, limit, expected):
+    assert landing_step(dt, limit) == pytest.approx(expected, rel=1e-14)
+
+
+def test_landing_steps_reach_the_output_time_exactly():
+    # taken one after the other from t = 0, the steps end on the output time to round-off
+    t, dt, t_out, steps = 0.0, 0.3745, 1.5, 0
+    while t < t_out * (1 - 1e-12):
+        t += landing_step(dt, t_out - t)
+        steps += 1
+    assert steps == 4 and t == pytest.approx(t_out, rel=1e-15)

@@ -26,6 +26,21 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+LANDING_STRETCH = 0.02  # a step may grow by this fraction to land on the next output time
+
+
+def landing_step(dt: float, dt_limit: float, stretch: float = LANDING_STRETCH) -> float:
+    """The step towards an output time ``dt_limit`` ahead: ``dt``, or ``dt_limit / n`` when
+    n = floor(dt_limit / dt) steps of at most (1 + stretch) dt land on it exactly.  Without
+    this a run whose dt does not divide the output interval ends each interval with a
+    sliver step that costs an implicit step's fixed costs (Jacobian, preconditioner set-up)
+    for almost no time: 10 of 50 steps of the 1e4 white dwarf at K = 90 (0.374 s steps,
+    1.5 s outputs) were 1-6 ms long and took 31 s of its 823 s."""
+    if dt >= dt_limit:
+        return dt_limit
+    n = math.floor(dt_limit / dt)
+    return dt_limit / n if dt_limit <= n * (1.0 + stretch) * dt else dt
+
 
 @dataclass
 class CutCeiling:

@@ -24,7 +24,8 @@ Every residual starts the EOS's T inversion at the step's initial temperatures.
 Step control: dt = K dt_Courant (K = ``courant_multiple``); a step whose Newton solve
 fails is rejected and retried with dt/2; after a cut, dt is held for ``cut_hold`` steps,
 then grows back by ``dt_growth`` per step, and a failed regrowth doubles the next hold
-(:class:`CutCeiling`).  Every step records iterations, final residual and whether dt was cut.
+(:class:`CutCeiling`); a step may stretch by up to 2 % to land on the next output time
+(:func:`landing_step`).  Every step records iterations, final residual and whether dt was cut.
 """
 from __future__ import annotations
 
@@ -45,7 +46,7 @@ from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRec
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve, scaled_norm
-from .step_control import CutCeiling
+from .step_control import CutCeiling, landing_step
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
 
@@ -144,9 +145,10 @@ class ImplicitTheta:
         self._maybe_sort(state)
         dt_courant, dt_cfl, dt_force = self.courant_dt(state)
         target = self.courant_multiple * dt_courant
-        dt = min(target, dt_limit, self._ceiling.limit())
-        if not np.isfinite(dt) or dt <= 0:
-            raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant})")
+        dt = min(target, self._ceiling.limit())
+        if not np.isfinite(dt) or dt <= 0 or dt_limit <= 0:
+            raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant}, limit {dt_limit})")
+        dt = landing_step(dt, dt_limit)  # no sliver step before the next output time
         rejected, iterations, linear, result = 0, 0, 0, None
         self._rebuilds_in_step = 0
         while True:
