@@ -76,7 +76,8 @@ COMMON = {
     "integrator": Param("explicit", str, "", "time integrator", choices=("explicit", "implicit")),
     "courant": Param(0.3, float, "", "Courant factor C in dt_cfl = C h / v_signal", positive=True),
     "force_factor": Param(0.25, float, "", "factor C_f in dt_force = C_f sqrt(h/|a|)", positive=True),
-    "courant_multiple": Param(1.0, float, "", "K: implicit step = K dt_Courant (implicit integrator only)", positive=True),
+    "courant_multiple": Param(1.0, float, "", "K: implicit step = K dt_Courant, stretched by up to 2 % to land on an "
+                              "output time (implicit integrator only)", positive=True),
     "theta": Param(0.5, float, "", "theta-method weight: 0.5 centred, 1 backward Euler (implicit only)",
                    minimum=0.5, maximum=1.0),
     "solver": Param("direct", str, "", "implicit linear solver: PARDISO Newton or Jacobian-free Newton-Krylov",

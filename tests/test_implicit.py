@@ -20,6 +20,7 @@ import pytest
 from isfaa.cli.main import main
 from isfaa.integrators import SimState, TimestepControl
 from isfaa.integrators.implicit import ImplicitTheta, NewtonOptions
+from isfaa.integrators.implicit.step_control import LANDING_STRETCH
 from isfaa.io.gadget import read_snapshot
 from isfaa.kernels import get_kernel
 from isfaa.particles.particle_set import Domain, ParticleSet
@@ -393,7 +394,8 @@ def test_run_file_of_an_implicit_run_has_newton_columns(freefall_k1):
     assert np.all(ts["newton_residual"][1:] < tol)
     assert np.all(ts["rejected_steps"][1:] >= 0)
     assert set(np.unique(ts["dt_cut"][1:])) <= {0.0, 1.0}
-    assert np.all((ts["dt_over_dt_courant"][1:] > 0) & (ts["dt_over_dt_courant"][1:] <= 1.0 + 1e-12))
+    # K = 1; a step may stretch by LANDING_STRETCH (2 %) to land on an output time (landing_step)
+    assert np.all((ts["dt_over_dt_courant"][1:] > 0) & (ts["dt_over_dt_courant"][1:] <= 1.0 + LANDING_STRETCH + 1e-12))
     for key in ("mean_newton_iterations", "matrix_rows", "matrix_nnz", "matrix_fill", "time_linear_factorize"):
         assert key in summary, key
     assert summary["mean_newton_iterations"] == pytest.approx(np.mean(its))
