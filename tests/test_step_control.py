@@ -199,6 +199,7 @@ def test_implicit_integrator_replays_the_work_of_a_run_series(tmp_path):
     (0.2, 0.15, 0.15),         # the output time is nearer than dt
     (0.3, 1.0, 0.3),           # 3 x 0.3 + 0.1: landing would need 11 % longer steps, more than 2 %
     (0.5, 1.01, 0.505),        # 2 steps, 1 % longer
+    (0.5, np.inf, 0.5),        # no output ahead (the benchmarks step with dt_limit = inf)
 ])
 def test_landing_step_avoids_a_sliver_before_the_output_time(dt, limit, expected):
     assert landing_step(dt, limit) == pytest.approx(expected, rel=1e-14)

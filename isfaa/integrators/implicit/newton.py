@@ -193,7 +193,7 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
                           f"shortest try {found[2]:.2e})")
             break
         y, f, merit = found
-        new_norm = scaled_norm(f, scale)
+        new_norm = merit if opts.merit == "max" else scaled_norm(f, scale)
         fresh = False
         if opts.reuse != "iteration" and opts.solver != "newton-krylov" and new_norm > opts.reuse_ratio * norm:
             factored = False  # modified Newton contracting slowly: refresh the factorisation

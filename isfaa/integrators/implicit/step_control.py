@@ -35,7 +35,10 @@ def landing_step(dt: float, dt_limit: float, stretch: float = LANDING_STRETCH) -
     this a run whose dt does not divide the output interval ends each interval with a
     sliver step that costs an implicit step's fixed costs (Jacobian, preconditioner set-up)
     for almost no time: 10 of 50 steps of the 1e4 white dwarf at K = 90 (0.374 s steps,
-    1.5 s outputs) were 1-6 ms long and took 31 s of its 823 s."""
+    1.5 s outputs) were 1-6 ms long and took 31 s of its 823 s.  An unbounded
+    ``dt_limit`` (no output ahead, as in the benchmarks' fixed-count steps) keeps dt."""
+    if not math.isfinite(dt_limit):
+        return dt
     if dt >= dt_limit:
         return dt_limit
     n = math.floor(dt_limit / dt)
