@@ -208,9 +208,20 @@ def test_step_residual_evaluates_a_repeated_state_once():
     first[:] = 0.0  # the caller's copy: changing it changes no cached value
     again = residual(y.copy())
     assert len(calls) == 1 and np.any(again != 0.0)
-    residual(y, final=True)  # the final evaluation always runs (it records the switch's div v)
-    residual(y + 1e-3)
+    residual(y, final=True)  # remembered: the switch's div v is added from its context, no new evaluation
+    assert len(calls) == 1
+    other = residual(y + 1e-3)
+    assert len(calls) == 2
+    # the last two evaluations are remembered (start candidates: the winner is not evaluated
+    # again), and the one at y is made current again with its own residual
+    np.testing.assert_array_equal(residual(y), again)
+    np.testing.assert_array_equal(residual.y, y)
+    assert len(calls) == 2
+    residual(y + 2e-3)  # a third state: the oldest (y + 1e-3) is forgotten, y is kept
+    residual(y)
     assert len(calls) == 3
+    np.testing.assert_array_equal(residual(y + 1e-3), other)
+    assert len(calls) == 4
 
 class _GuessRecordingGas(IdealGas):
     """Ideal gas in CGS (so it has a T) that takes a T guess, as StellarEOS does, and records

@@ -158,6 +158,14 @@ class Physics:
             ctx = self.context(p, neighbours, timers)  # pair list for a Jacobian (implicit)
         return rates, ctx
 
+    def record_switch_inputs(self, ctx: RateContext, rates: Rates, timers: Timers) -> None:
+        """What ``evaluate`` with ``record_switch`` adds to rates evaluated without it (div v and
+        curl v for a viscosity switch), from their context: the rest is the same."""
+        for term in self.pair_terms:
+            if hasattr(term, "record_switch_inputs"):
+                with timers.section(term.name):
+                    term.record_switch_inputs(ctx, rates)
+
     def freeze_gravity(self, p: ParticleSet, timers: Timers):
         """A gravity walk frozen at the state ``p`` (None where gravity has no tree), which
         keeps an implicit step's residual smooth in the positions (``tree_plan``)."""

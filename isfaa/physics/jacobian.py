@@ -11,7 +11,8 @@ receives ``dxdv`` = theta dt and adds the chain-rule part d f/d r * dxdv itself.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
@@ -67,7 +68,7 @@ def _pattern(offsets, indices, nvar):
                     cols[k] = block_col[s] * nvar + b
                     k += 1
             indptr[i * nvar + a + 1] = k
-    return slot_start, diag_slot, pair_slot, indptr, cols
+    return slot_start, diag_slot, pair_slot, block_col, indptr, cols
 
 
 @nb.njit(cache=True, parallel=True)
@@ -88,23 +89,51 @@ def _fill(blocks, slot_start, diag_slot, nvar, factor, data):
                     data[row + s * nvar + b] = v
 
 
+@nb.njit(cache=True, parallel=True)
+def _fill_blocks(blocks, slot_start, diag_slot, factor, out):
+    """out = the blocks of I - factor * D (same slots as ``blocks``)."""
+    n, nvar = slot_start.size - 1, blocks.shape[1]
+    for i in nb.prange(n):
+        for s in range(slot_start[i], slot_start[i + 1]):
+            for a in range(nvar):
+                for b in range(nvar):
+                    out[s, a, b] = -factor * blocks[s, a, b]
+        for a in range(nvar):
+            out[diag_slot[i], a, a] += 1.0
+
+
 @dataclass
 class BlockJacobian:
-    """Pattern (from a row-sorted pair list) and values of d f / d y."""
+    """Pattern (from a row-sorted pair list) and values of d f / d y.  Slot s of block row i
+    (s in slot_start[i]:slot_start[i + 1]) holds the block of column particle block_col[s]."""
 
     nvar: int
     slot_start: np.ndarray
     diag_slot: np.ndarray
     pair_slot: np.ndarray
+    block_col: np.ndarray
     indptr: np.ndarray
     cols: np.ndarray
     blocks: np.ndarray
+    _store: tuple = field(default=None, repr=False)  # (values, Newton matrix) storage, >= the slots
 
     @classmethod
-    def from_pairs(cls, offsets, indices, nvar: int) -> "BlockJacobian":
-        slot_start, diag_slot, pair_slot, indptr, cols = _pattern(offsets, indices, nvar)
-        blocks = np.zeros((slot_start[-1], nvar, nvar))
-        return cls(nvar, slot_start, diag_slot, pair_slot, indptr, cols, blocks)
+    def from_pairs(cls, offsets, indices, nvar: int, recycle: "BlockJacobian | None" = None) -> "BlockJacobian":
+        """Pattern of the pair list, values zero.  ``recycle``: a Jacobian no longer in use whose
+        block storage this one takes over where it is large enough (10 % headroom): a fresh
+        150 MB array costs ~0.3 s of page faults on its first fill at N = 1e4, and the 1e4
+        white dwarf at K = 45 rebuilds its list, and so the pattern, on almost every step."""
+        slot_start, diag_slot, pair_slot, block_col, indptr, cols = _pattern(offsets, indices, nvar)
+        slots = slot_start[-1]
+        store = recycle._store if recycle is not None and recycle.nvar == nvar else None
+        if store is None or store[0].shape[0] < slots:
+            capacity = int(1.1 * slots) + 1
+            store = (np.zeros((capacity, nvar, nvar)), np.empty((capacity, nvar, nvar)))
+        if recycle is not None:
+            recycle._store = None
+        blocks = store[0][:slots]
+        blocks[:] = 0.0
+        return cls(nvar, slot_start, diag_slot, pair_slot, block_col, indptr, cols, blocks, store)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -120,10 +149,58 @@ class BlockJacobian:
         _fill(self.blocks, self.slot_start, self.diag_slot, self.nvar, factor, data)
         return sp.csr_matrix((data, self.cols, self.indptr), shape=self.shape)
 
+    def newton_blocks(self, factor: float) -> "BlockRows":
+        """I - factor * D as block rows (no CSR: what the block preconditioners read), in one
+        buffer of the Jacobian's storage, overwritten by the next call."""
+        out = self._store[1][:self.blocks.shape[0]]
+        _fill_blocks(self.blocks, self.slot_start, self.diag_slot, factor, out)
+        return BlockRows(self.slot_start, self.block_col, out, self.diag_slot)
+
+    def newton_system(self, factor: float) -> "NewtonMatrix":
+        """I - factor * D, converted to CSR or block rows only when a solver asks for one."""
+        return NewtonMatrix(self, factor)
+
     def rate_matrix(self) -> sp.csr_matrix:
         """D itself (for tests): I - (-1) D minus I."""
         m = self.newton_matrix(-1.0)
         return m - sp.identity(m.shape[0], format="csr")
+
+
+class BlockRows(NamedTuple):
+    """A block-sparse matrix by block rows: row i's blocks are blocks[slot_start[i]:slot_start[i + 1]]
+    (columns block_col, increasing), its diagonal block blocks[diag[i]]."""
+
+    slot_start: np.ndarray
+    block_col: np.ndarray
+    blocks: np.ndarray
+    diag: np.ndarray
+
+
+class NewtonMatrix:
+    """The Newton matrix I - factor * D of a :class:`BlockJacobian`, built in the layout a solver
+    reads: ``csr()`` for PARDISO / SuperLU, ``block_rows()`` for the block preconditioners (at
+    N = 1e4 the CSR fill and its conversion back to blocks took 0.4 s each per Jacobian).
+    Each is built once; the Jacobian's values must not change while it is in use, and the
+    block rows of every Newton matrix of one Jacobian share one buffer: a preconditioner
+    that reads them (block SGS) is factorised again from the newest."""
+
+    def __init__(self, jac: BlockJacobian, factor: float) -> None:
+        self.jac, self.factor = jac, factor
+        self._csr = self._rows = None
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.jac.shape
+
+    def csr(self) -> sp.csr_matrix:
+        if self._csr is None:
+            self._csr = self.jac.newton_matrix(self.factor)
+        return self._csr
+
+    def block_rows(self) -> BlockRows:
+        if self._rows is None:
+            self._rows = self.jac.newton_blocks(self.factor)
+        return self._rows
 
 
 @nb.njit(cache=True, parallel=True)

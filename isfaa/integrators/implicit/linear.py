@@ -16,10 +16,27 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ...physics.jacobian import BlockRows, NewtonMatrix
 from ...timing import Timers
 
 
+def as_csr(a) -> sp.csr_matrix:
+    """The CSR matrix of ``a``, a CSR matrix or a :class:`NewtonMatrix`."""
+    return a.csr() if isinstance(a, NewtonMatrix) else a
+
+
+def as_block_rows(a, nvar: int) -> BlockRows:
+    """The block rows of ``a``: a :class:`NewtonMatrix`'s own, or a CSR matrix in
+    :class:`BlockJacobian`'s block-row layout copied into blocks."""
+    if isinstance(a, NewtonMatrix):
+        return a.block_rows()
+    return BlockRows(*_csr_to_blocks(a.indptr, a.indices, a.data, nvar))
+
+
 class DirectSolver:
+    """``factorize(a, pattern)`` takes the Newton matrix as CSR or as a :class:`NewtonMatrix`
+    and hands ``_analyse`` / ``_factorize`` the layout the solver reads (``_operand``)."""
+
     name = "abstract"
 
     def __init__(self, timers: Timers) -> None:
@@ -32,6 +49,7 @@ class DirectSolver:
     def factorize(self, a: sp.csr_matrix, pattern: object) -> None:
         """Numerical factorisation of ``a``; the symbolic analysis is redone only when
         ``pattern`` (the owner of the sparsity structure) is not the one analysed last."""
+        a = self._operand(a)
         if pattern is not self._pattern:
             with self.timers.section("linear_analysis"):
                 self._analyse(a)
@@ -40,6 +58,9 @@ class DirectSolver:
         with self.timers.section("linear_factorize"):
             self._factorize(a)
         self.factorizations += 1
+
+    def _operand(self, a):
+        return as_csr(a)
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         with self.timers.section("linear_solve"):
@@ -88,21 +109,13 @@ class SuperLUSolver(DirectSolver):
 
 
 @nb.njit(cache=True, parallel=True)
-def _invert_diagonal_blocks(indptr, cols, data, nvar, out):
-    """out[i] = inverse of the nvar x nvar diagonal block of particle i of the CSR matrix
-    (block-row layout of :class:`BlockJacobian`: columns sorted, blocks contiguous)."""
-    n = (indptr.size - 1) // nvar
+def invert_diagonal(blocks, diag):
+    """The inverses of the diagonal blocks blocks[diag[i]] (one per block row)."""
+    n, nvar = diag.size, blocks.shape[1]
+    inv = np.empty((n, nvar, nvar))
     for i in nb.prange(n):
-        blk = np.empty((nvar, nvar))
-        for a in range(nvar):
-            row = i * nvar + a
-            lo, hi = indptr[row], indptr[row + 1]
-            k = lo
-            while k < hi - 1 and cols[k] != i * nvar:  # the pattern always holds the diagonal
-                k += 1
-            for b in range(nvar):
-                blk[a, b] = data[k + b]
-        out[i] = np.linalg.inv(blk)
+        inv[i] = np.linalg.inv(blocks[diag[i]])
+    return inv
 
 
 @nb.njit(cache=True, parallel=True)
@@ -130,14 +143,14 @@ class BlockJacobiPreconditioner(DirectSolver):
         self.nvar = nvar
         self._inv = None
 
-    def _analyse(self, a) -> None:
+    def _operand(self, a) -> BlockRows:
+        return as_block_rows(a, self.nvar)
+
+    def _analyse(self, rows) -> None:
         pass
 
-    def _factorize(self, a) -> None:
-        n = a.shape[0] // self.nvar
-        if self._inv is None or self._inv.shape[0] != n:
-            self._inv = np.empty((n, self.nvar, self.nvar))
-        _invert_diagonal_blocks(a.indptr, a.indices, a.data, self.nvar, self._inv)
+    def _factorize(self, rows) -> None:
+        self._inv = invert_diagonal(rows.blocks, rows.diag)
 
     def _solve(self, b):
         x = np.empty(b.size)
@@ -217,16 +230,16 @@ class BlockGaussSeidelPreconditioner(BlockJacobiPreconditioner):
     """Symmetric block Gauss-Seidel, M = (D + L) D^-1 (D + U) over the particles in Morton
     order (D: the per-particle diagonal blocks, L / U: the pair blocks below / above them;
     Saad 2003, Iterative Methods for Sparse Linear Systems, sec. 10.2).  Set-up: block
-    Jacobi's inverses and a copy of the matrix as contiguous blocks (0.2 s in all at
-    N = 1e4), no fill; one apply costs about one product with the matrix.
+    Jacobi's inverses of the matrix's block rows, no fill; one apply costs about one
+    product with the matrix.
     It carries the coupling to neighbours that block Jacobi lacks: at N = 1e4, K = 50
     (white dwarf) GMRES needs 8 iterations to 1e-3 against block Jacobi's 18."""
 
     name = "block-sgs"
 
-    def _factorize(self, a) -> None:
-        super()._factorize(a)
-        self._blocks = _csr_to_blocks(a.indptr, a.indices, a.data, self.nvar)
+    def _factorize(self, rows) -> None:
+        super()._factorize(rows)
+        self._blocks = rows
 
     def _solve(self, b):
         x = np.empty(b.size)

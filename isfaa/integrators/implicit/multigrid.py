@@ -26,7 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...timing import Timers
-from .linear import DirectSolver, _csr_to_blocks, _symmetric_block_gauss_seidel
+from .linear import DirectSolver, _symmetric_block_gauss_seidel, as_block_rows, invert_diagonal
 
 DEFAULT_RATIO = 8          # particles (then aggregates) per aggregate: an octree cell's 2^3
 DEFAULT_COARSE_NODES = 300  # the coarsest level's nodes (x nvar unknowns), solved densely
@@ -82,15 +82,6 @@ def _galerkin(slot_start, block_col, blocks, ratio):
         for t in range(k):
             where[row[t]] = -1
     return c_start, c_col, c_blocks, c_diag
-
-
-@nb.njit(cache=True)
-def _invert_diagonal(blocks, diag):
-    n, nvar = diag.size, blocks.shape[1]
-    inv = np.empty((n, nvar, nvar))
-    for i in range(n):
-        inv[i] = np.linalg.inv(blocks[diag[i]])
-    return inv
 
 
 @nb.njit(cache=True)
@@ -159,15 +150,18 @@ class AggregationMultigrid(DirectSolver):
         self.nvar, self.ratio, self.coarse_nodes = nvar, ratio, coarse_nodes
         self.levels: list = []
 
-    def _analyse(self, a) -> None:
+    def _operand(self, a):
+        return as_block_rows(a, self.nvar)
+
+    def _analyse(self, rows) -> None:
         pass
 
-    def _factorize(self, a) -> None:
-        fine = _csr_to_blocks(a.indptr, a.indices, a.data, self.nvar)
-        self.levels = [(fine, _invert_diagonal(fine[2], fine[3]))]
+    def _factorize(self, rows) -> None:
+        fine = tuple(rows)
+        self.levels = [(fine, invert_diagonal(fine[2], fine[3]))]
         while _nodes(fine) > self.coarse_nodes:
             coarse = _galerkin(fine[0], fine[1], fine[2], self.ratio)
-            self.levels.append((coarse, _invert_diagonal(coarse[2], coarse[3])))
+            self.levels.append((coarse, invert_diagonal(coarse[2], coarse[3])))
             fine = coarse
         self._coarse_lu = sla.lu_factor(_dense(fine, self.nvar)) if len(self.levels) > 1 else None
 

@@ -134,7 +134,7 @@ class ImplicitTheta:
             return
         with self.timers.section("neighbours"):
             self._list = build_neighbour_list(pos, h, periods, self.domain.lo, skin=skin, sort_rows=True)
-        self._jac = BlockJacobian.from_pairs(self._list.offsets, self._list.indices, pos.shape[1] + 2)
+        self._jac = BlockJacobian.from_pairs(self._list.offsets, self._list.indices, pos.shape[1] + 2, recycle=self._jac)
         self.builds += 1
         rows = self._jac.shape[0]
         self.matrix_stats = {"matrix_rows": rows, "matrix_nnz": self._jac.cols.size,
@@ -202,11 +202,10 @@ class ImplicitTheta:
             residual = StepResidual(self, state, dt, nl)
 
             def jacobian(y):
-                if residual.y is None or not np.array_equal(residual.y, y):
-                    residual(y)  # only where the last residual was not at y (line search accepts its last try)
+                residual(y)  # the context at y: remembered where y was evaluated lately (the line search's pick)
                 jac.zero()
                 self.physics.add_jacobian(residual.ctx, jac, dt * theta, self.timers)
-                return jac.newton_matrix(dt * theta), jac
+                return jac.newton_system(dt * theta), jac
 
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
@@ -269,11 +268,15 @@ class StepResidual:
     """F(y) = y - y0 - dt [(1 - theta) f(x0) + theta f(x)] of the step of length dt from
     ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
-    Jacobian and the step's end read) and residual ``f``, returned again for the same y.
+    Jacobian and the step's end read) and residual ``f``.  The last ``MEMO`` evaluations
+    are returned again for the same y (so the start candidate that wins, and the solution
+    the line search accepted, are not evaluated twice).
     ``final=True`` also records a viscosity switch's div v (only the solution needs it).
     Tree gravity is walked with the interaction lists frozen at the step's start
     (``Physics.freeze_gravity``): a fresh walk jumps where nodes cross their opening
     radius, ~1000x Newton's tolerance at N = 1e4."""
+
+    MEMO = 2
 
     def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList) -> None:
         p0, f0, theta = state.particles, state.rates, integ.theta
@@ -284,18 +287,32 @@ class StepResidual:
         self.drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.y = self.q = self.rates = self.ctx = self.f = None
+        self._memo: list[tuple] = []  # (y, q, rates, ctx, f) of the last evaluations, newest last
 
     def __call__(self, y: np.ndarray, final: bool = False) -> np.ndarray:
         y = y.reshape(self.explicit_part.shape)
-        if not final and self.f is not None and np.array_equal(y, self.y):
+        if self._recall(y):
+            if final:
+                self.integ.physics.record_switch_inputs(self.ctx, self.rates, self.integ.timers)
             return self.f.copy()
         q = self.integ._trial(self.p0, self.drift0, y, self.theta_dt)
         check_state(q, self.t_end)
         rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final,
                                           gravity_plan=self.gravity_plan)
-        self.y, self.q, self.rates, self.ctx = y.copy(), q, rates, ctx
-        self.f = (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
+        f = (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
+        self._memo.append((y.copy(), q, rates, ctx, f))
+        del self._memo[:-self.MEMO]
+        self.y, self.q, self.rates, self.ctx, self.f = self._memo[-1]
         return self.f.copy()
+
+    def _recall(self, y: np.ndarray) -> bool:
+        """Make a remembered evaluation at y the current one (True), if there is one."""
+        for k, entry in enumerate(self._memo):
+            if np.array_equal(entry[0], y):
+                self._memo.append(self._memo.pop(k))
+                self.y, self.q, self.rates, self.ctx, self.f = entry
+                return True
+        return False
 
 
 def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
@@ -309,7 +326,7 @@ def _residual_norm(residual, y: np.ndarray, scale: np.ndarray) -> float:
 def _best_start(residual, scale: np.ndarray, candidates: list) -> np.ndarray:
     """The candidate unknowns with the smallest scaled residual, the earlier on a tie; a
     single candidate is returned unevaluated.  Each is evaluated once (``StepResidual``
-    returns the last evaluation again, so a winner evaluated last costs nothing more)."""
+    remembers its last two evaluations, so with two candidates the winner costs nothing more)."""
     if len(candidates) == 1:
         return candidates[0]
     norms = [_residual_norm(residual, y, scale) for y in candidates]

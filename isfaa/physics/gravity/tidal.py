@@ -32,8 +32,8 @@ import numpy as np
 
 from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives
-from .tree_build import NODE_COM, NODE_MASS
-from .tree_plan import MULTIPOLE
+from .tree_plan import gather_group
+from .tree_walk import N_CHUNKS
 
 
 @nb.njit(cache=True, inline="always")
@@ -78,61 +78,92 @@ def direct_tidal(pos, mass, eps, periods, g_const, force_tab, q_max):
     return out * g_const
 
 
-@nb.njit(cache=True, inline="always")
-def _tidal_terms(m, phi, cr, dx, dy, dz):
-    """The six components of m [Phi I + (Phi_r / r) dx dx^T] (xx, xy, xz, yy, yz, zz)."""
-    return (m * (phi + cr * dx * dx), m * (cr * dx * dy), m * (cr * dx * dz),
-            m * (phi + cr * dy * dy), m * (cr * dy * dz), m * (phi + cr * dz * dz))
-
-
 @nb.njit(cache=True, parallel=True)
 def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node, kind, g_const, force_tab, q_max):
     """T_i from a frozen tree walk (sorted inputs as ``tree_plan.frozen_walk``; result in the
     original order): monopole of each accepted node, the softened pair law for opened leaves.
-    Each target's six components are summed in registers and stored once (the terms of a
-    term-by-term sum into ``out``, in its order; symmetric by construction)."""
+    Each group's interactions are gathered into contiguous lists (``gather_group``) and
+    summed per target by ``_tidal_group`` (vectorised loops)."""
     n = pos.shape[0]
     out = np.zeros((n, 3, 3))
     n_groups = groups.size - 1
-    for g in nb.prange(n_groups):
-        for t in range(groups[g], groups[g + 1]):
-            xt, yt, zt, et = pos[t, 0], pos[t, 1], pos[t, 2], eps[t]
-            txx = txy = txz = tyy = tyz = tzz = 0.0
-            for e in range(offsets[g], offsets[g + 1]):
-                k = node[e]
-                if kind[e] == MULTIPOLE:
-                    dx = xt - nodes[k, NODE_COM]
-                    dy = yt - nodes[k, NODE_COM + 1]
-                    dz = zt - nodes[k, NODE_COM + 2]
-                    r2 = dx * dx + dy * dy + dz * dz
-                    r = np.sqrt(r2)
-                    phi = 1.0 / (r2 * r)
-                    cr = -3.0 * (phi / r2)
-                    axx, axy, axz, ayy, ayz, azz = _tidal_terms(nodes[k, NODE_MASS], phi, cr, dx, dy, dz)
-                    txx, txy, txz = txx - axx, txy - axy, txz - axz
-                    tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
-                else:
-                    for j in range(start[k], end[k]):
-                        if j == t:
-                            continue
-                        dx = xt - pos[j, 0]
-                        dy = yt - pos[j, 1]
-                        dz = zt - pos[j, 2]
-                        r2 = dx * dx + dy * dy + dz * dz
-                        if r2 > 0.0:
-                            r = np.sqrt(r2)
-                            phi, phi_r = pair_force_derivatives(r, r2, 0.5 * (et + eps[j]), 3, force_tab, q_max)
-                            axx, axy, axz, ayy, ayz, azz = _tidal_terms(mass[j], phi, phi_r / r, dx, dy, dz)
-                            txx, txy, txz = txx - axx, txy - axy, txz - axz
-                            tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
-            i = order[t]
-            out[i, 0, 0] = g_const * txx
-            out[i, 0, 1] = out[i, 1, 0] = g_const * txy
-            out[i, 0, 2] = out[i, 2, 0] = g_const * txz
-            out[i, 1, 1] = g_const * tyy
-            out[i, 1, 2] = out[i, 2, 1] = g_const * tyz
-            out[i, 2, 2] = g_const * tzz
+    n_chunks = min(N_CHUNKS, n_groups)
+    for chunk in nb.prange(n_chunks):
+        ml = np.empty((10, nodes.shape[0]))
+        nl = np.empty((5, n))
+        nidx = np.empty(n, np.int64)
+        flag = np.empty(n, np.bool_)
+        for g in range(chunk * n_groups // n_chunks, (chunk + 1) * n_groups // n_chunks):
+            n_m, n_n = gather_group(g, pos, mass, eps, nodes, start, end, offsets, node, kind, ml, nl, nidx)
+            _tidal_group(groups[g], groups[g + 1], pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl, nidx,
+                         n_n, flag, out)
     return out
+
+
+@nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
+def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl, nidx, n_n, flag, out):
+    """T_t = -G sum_j m_j [Phi I + (Phi_r / r) r r^T] of the targets g0..g1-1 over ``n_m``
+    monopoles and ``n_n`` leaf particles (Phi = 1/r^3, Phi_r / r = -3/r^5 beyond q_max eps_tj;
+    the softened law ``pair_force_derivatives`` within, and not for t itself); the six
+    components summed in registers, stored once (symmetric by construction)."""
+    for t in range(g0, g1):
+        xt, yt, zt, et = pos[t, 0], pos[t, 1], pos[t, 2], eps[t]
+        txx = txy = txz = tyy = tyz = tzz = 0.0
+        for m in range(n_m):  # monopoles of the accepted nodes
+            dx = xt - ml[0, m]
+            dy = yt - ml[1, m]
+            dz = zt - ml[2, m]
+            rinv2 = 1.0 / (dx * dx + dy * dy + dz * dz)
+            mphi = ml[3, m] * rinv2 * np.sqrt(rinv2)
+            mcr = -3.0 * mphi * rinv2
+            txx -= mphi + mcr * dx * dx
+            tyy -= mphi + mcr * dy * dy
+            tzz -= mphi + mcr * dz * dz
+            txy -= mcr * dx * dy
+            txz -= mcr * dx * dz
+            tyz -= mcr * dy * dz
+        for m in range(n_n):  # leaf particles beyond the softening: point masses (vectorised)
+            dx = xt - nl[0, m]
+            dy = yt - nl[1, m]
+            dz = zt - nl[2, m]
+            r2 = dx * dx + dy * dy + dz * dz
+            reach = 0.5 * q_max * (et + nl[4, m])
+            newton = r2 >= reach * reach
+            flag[m] = not newton  # the rest (and t itself) go through the softened law below
+            rinv2 = 1.0 / (r2 if newton else 1.0)
+            mphi = (nl[3, m] if newton else 0.0) * rinv2 * np.sqrt(rinv2)
+            mcr = -3.0 * mphi * rinv2
+            txx -= mphi + mcr * dx * dx
+            tyy -= mphi + mcr * dy * dy
+            tzz -= mphi + mcr * dz * dz
+            txy -= mcr * dx * dy
+            txz -= mcr * dx * dz
+            tyz -= mcr * dy * dz
+        for m in range(n_n):  # softened pairs
+            if not flag[m] or nidx[m] == t:
+                continue
+            dx = xt - nl[0, m]
+            dy = yt - nl[1, m]
+            dz = zt - nl[2, m]
+            r2 = dx * dx + dy * dy + dz * dz
+            if r2 > 0.0:
+                r = np.sqrt(r2)
+                phi, phi_r = pair_force_derivatives(r, r2, 0.5 * (et + nl[4, m]), 3, force_tab, q_max)
+                mj = nl[3, m]
+                cr = phi_r / r
+                txx -= mj * (phi + cr * dx * dx)
+                tyy -= mj * (phi + cr * dy * dy)
+                tzz -= mj * (phi + cr * dz * dz)
+                txy -= mj * cr * dx * dy
+                txz -= mj * cr * dx * dz
+                tyz -= mj * cr * dy * dz
+        i = order[t]
+        out[i, 0, 0] = g_const * txx
+        out[i, 0, 1] = out[i, 1, 0] = g_const * txy
+        out[i, 0, 2] = out[i, 2, 0] = g_const * txz
+        out[i, 1, 1] = g_const * tyy
+        out[i, 1, 2] = out[i, 2, 1] = g_const * tyz
+        out[i, 2, 2] = g_const * tzz
 
 
 @nb.njit(cache=True, parallel=True)

@@ -137,5 +137,6 @@ class TreeGravity(SoftenedGravity):
         spos, smass, seps, nodes = frozen_moments(plan, np.asarray(p.pos), np.asarray(p.mass), np.asarray(eps),
                                                   self.opening_angle)
         tab = softening_table(self.kernel)
-        return frozen_tidal(spos, smass, seps, plan.order, nodes, plan.start, plan.end, plan.groups, plan.offsets,
-                            plan.node, plan.kind, self.g_const, tab.force, tab.q_max)
+        with numba.parallel_chunksize(1):  # blocks of groups handed out one at a time
+            return frozen_tidal(spos, smass, seps, plan.order, nodes, plan.start, plan.end, plan.groups,
+                                plan.offsets, plan.node, plan.kind, self.g_const, tab.force, tab.q_max)

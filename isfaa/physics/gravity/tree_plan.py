@@ -96,6 +96,32 @@ def record_plan(pos, eps, nodes, nxt, leaf, groups, q_max):
     return offsets, node, kind
 
 
+@nb.njit(cache=True)
+def gather_group(g, pos, mass, eps, nodes, start, end, offsets, node, kind, ml, nl, nidx):
+    """The recorded interactions of target group g as contiguous lists: (n_m, n_n) accepted
+    multipoles in ``ml`` (com, mass, 6 quadrupole components) and particles of opened
+    leaves in ``nl`` (position, mass, eps; sorted index ``nidx``)."""
+    n_m = 0
+    n_n = 0
+    for e in range(offsets[g], offsets[g + 1]):
+        k = node[e]
+        if kind[e] == MULTIPOLE:
+            row = nodes[k]
+            ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
+            ml[3, n_m] = row[NODE_MASS]
+            for c in range(6):
+                ml[4 + c, n_m] = row[NODE_Q + c]
+            n_m += 1
+        else:
+            for j in range(start[k], end[k]):
+                nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
+                nl[3, n_n] = mass[j]
+                nl[4, n_n] = eps[j]
+                nidx[n_n] = j
+                n_n += 1
+    return n_m, n_n
+
+
 @nb.njit(cache=True, parallel=True)
 def frozen_walk(pos, mass, eps, order, nodes, start, end, groups, offsets, node, kind, g_const,
                 force_tab, pot_tab, pot_slope, q_max):
@@ -114,24 +140,7 @@ def frozen_walk(pos, mass, eps, order, nodes, start, end, groups, offsets, node,
         nidx = np.empty(n, np.int64)
         flag = np.empty(n, np.bool_)
         for g in range(chunk * n_groups // n_chunks, (chunk + 1) * n_groups // n_chunks):
-            n_m = 0
-            n_n = 0
-            for e in range(offsets[g], offsets[g + 1]):
-                k = node[e]
-                if kind[e] == MULTIPOLE:
-                    row = nodes[k]
-                    ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
-                    ml[3, n_m] = row[NODE_MASS]
-                    for c in range(6):
-                        ml[4 + c, n_m] = row[NODE_Q + c]
-                    n_m += 1
-                else:
-                    for j in range(start[k], end[k]):
-                        nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
-                        nl[3, n_n] = mass[j]
-                        nl[4, n_n] = eps[j]
-                        nidx[n_n] = j
-                        n_n += 1
+            n_m, n_n = gather_group(g, pos, mass, eps, nodes, start, end, offsets, node, kind, ml, nl, nidx)
             sum_group(groups[g], groups[g + 1], pos, eps, order, g_const, force_tab, pot_tab, pot_slope, q_max,
                       ml, n_m, pl, 0, nl, nidx, n_n, flag, acc, phi)
     return acc, phi

@@ -110,8 +110,7 @@ class ArtificialViscosity:
         # the switch reads them after the step, from the step's final rates only
         record = rates is not None and self.alpha_switch is not None and ctx.record_switch
         if self.balsara or record:
-            div_v, curl_v = velocity_div_curl(p.pos, p.vel, p.mass, p.rho, ctx.grad_own,
-                                              ctx.offsets, ctx.indices, ctx.periods)
+            div_v, curl_v = self._div_curl(ctx)
             if record:
                 rates.div_v, rates.curl_v = div_v, curl_v
             if self.balsara:
@@ -119,6 +118,17 @@ class ArtificialViscosity:
         if p.alpha is not None:  # alpha = 0 (viscosity off) leaves Pi = 0 whatever the switch says
             factor = factor * (p.alpha / self.alpha) if self.alpha > 0 else np.zeros(p.n)
         return factor
+
+    @staticmethod
+    def _div_curl(ctx):
+        p = ctx.particles
+        return velocity_div_curl(p.pos, p.vel, p.mass, p.rho, ctx.grad_own, ctx.offsets, ctx.indices, ctx.periods)
+
+    def record_switch_inputs(self, ctx, rates) -> None:
+        """Set ``rates.div_v``, ``curl_v`` at the context's state for the alpha switch, as
+        ``add`` does with ``ctx.record_switch`` (for rates evaluated without it)."""
+        if self.alpha_switch is not None:
+            rates.div_v, rates.curl_v = self._div_curl(ctx)
 
     def add(self, ctx, rates) -> None:
         p = ctx.particles
