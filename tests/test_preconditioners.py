@@ -4,7 +4,7 @@ import pytest
 import scipy.sparse.linalg as spla
 
 from isfaa.integrators.implicit.linear import make_linear_solver
-from isfaa.physics.jacobian import PRECONDITIONER_DTYPE, BlockJacobian
+from isfaa.physics.jacobian import BlockJacobian
 from isfaa.timing import Timers
 
 
@@ -26,18 +26,11 @@ def _block_matrix(n=40, nvar=5, seed=3):
     return jac.newton_matrix(1.0), nvar
 
 
-def _stored(a):
-    """The matrix as the block preconditioners store it (PRECONDITIONER_DTYPE, single
-    precision), as a dense double array: what their splittings are built from."""
-    return a.toarray().astype(PRECONDITIONER_DTYPE).astype(np.float64)
-
-
 def test_block_sgs_applies_the_inverse_of_its_splitting():
-    # M = (D + L) D^-1 (D + U) with D the 5x5 diagonal blocks (Saad 2003, sec. 10.2) of the
-    # matrix as stored (single precision): the apply must solve M x = b exactly (to double
-    # round-off: it inverts and accumulates in double precision), whatever the matrix
+    # M = (D + L) D^-1 (D + U) with D the 5x5 diagonal blocks (Saad 2003, sec. 10.2): the
+    # apply must solve M x = b exactly (to round-off), whatever the matrix
     a, nvar = _block_matrix()
-    dense = _stored(a)
+    dense = a.toarray()
     n = a.shape[0] // nvar
     d = np.zeros_like(dense)
     for i in range(n):
@@ -124,7 +117,7 @@ def test_aggregation_coarse_matrix_is_the_galerkin_product():
     for i in range(n):
         for c in range(nvar):
             p[i * nvar + c, (i // 4) * nvar + c] = 1.0
-    galerkin = p.T @ _stored(a) @ p  # summed in double precision from the stored fine blocks
+    galerkin = p.T @ a.toarray() @ p
     assert np.allclose(_dense(pre.levels[1][0], nvar), galerkin, rtol=0, atol=1e-13 * np.abs(galerkin).max())
 
 

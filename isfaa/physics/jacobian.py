@@ -89,13 +89,6 @@ def _fill(blocks, slot_start, diag_slot, nvar, factor, data):
                     data[row + s * nvar + b] = v
 
 
-# The block preconditioners' copy of the Newton matrix is stored in single precision: a
-# preconditioner need not be exact (GMRES runs on the exact finite-difference J v and Newton
-# judges the true residual), and its sweeps read every block once per apply, so they are
-# bound by memory bandwidth (block SGS at N = 1e4: 0.06 s per apply in double precision).
-PRECONDITIONER_DTYPE = np.float32
-
-
 @nb.njit(cache=True, parallel=True)
 def _fill_blocks(blocks, slot_start, diag_slot, factor, out):
     """out = the blocks of I - factor * D (same slots as ``blocks``)."""
@@ -135,7 +128,7 @@ class BlockJacobian:
         store = recycle._store if recycle is not None and recycle.nvar == nvar else None
         if store is None or store[0].shape[0] < slots:
             capacity = int(1.1 * slots) + 1
-            store = (np.zeros((capacity, nvar, nvar)), np.empty((capacity, nvar, nvar), PRECONDITIONER_DTYPE))
+            store = (np.zeros((capacity, nvar, nvar)), np.empty((capacity, nvar, nvar)))
         if recycle is not None:
             recycle._store = None
         blocks = store[0][:slots]
@@ -158,8 +151,7 @@ class BlockJacobian:
 
     def newton_blocks(self, factor: float) -> "BlockRows":
         """I - factor * D as block rows (no CSR: what the block preconditioners read), in one
-        buffer of the Jacobian's storage, overwritten by the next call; stored in single
-        precision (``PRECONDITIONER_DTYPE``)."""
+        buffer of the Jacobian's storage, overwritten by the next call."""
         out = self._store[1][:self.blocks.shape[0]]
         _fill_blocks(self.blocks, self.slot_start, self.diag_slot, factor, out)
         return BlockRows(self.slot_start, self.block_col, out, self.diag_slot)

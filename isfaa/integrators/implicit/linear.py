@@ -16,7 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from ...physics.jacobian import PRECONDITIONER_DTYPE, BlockRows, NewtonMatrix
+from ...physics.jacobian import BlockRows, NewtonMatrix
 from ...timing import Timers
 
 
@@ -110,12 +110,11 @@ class SuperLUSolver(DirectSolver):
 
 @nb.njit(cache=True, parallel=True)
 def invert_diagonal(blocks, diag):
-    """The inverses of the diagonal blocks blocks[diag[i]] (one per block row), in double
-    precision whatever the blocks' own."""
+    """The inverses of the diagonal blocks blocks[diag[i]] (one per block row)."""
     n, nvar = diag.size, blocks.shape[1]
     inv = np.empty((n, nvar, nvar))
     for i in nb.prange(n):
-        inv[i] = np.linalg.inv(blocks[diag[i]].astype(np.float64))
+        inv[i] = np.linalg.inv(blocks[diag[i]])
     return inv
 
 
@@ -163,15 +162,14 @@ class BlockJacobiPreconditioner(DirectSolver):
 def _csr_to_blocks(indptr, cols, data, nvar):
     """The CSR matrix of :class:`BlockJacobian`'s block-row layout (the nvar rows of particle
     i share one sorted column pattern; slot s of row a at indptr[i nvar + a] + s nvar) as
-    contiguous blocks (``PRECONDITIONER_DTYPE``): (slot_start, block_col, blocks[slot, a, c],
-    diagonal slot per particle)."""
+    contiguous blocks: (slot_start, block_col, blocks[slot, a, c], diagonal slot per particle)."""
     n = (indptr.size - 1) // nvar
     slot_start = np.empty(n + 1, np.int64)
     slot_start[0] = 0
     for i in range(n):
         slot_start[i + 1] = slot_start[i] + (indptr[i * nvar + 1] - indptr[i * nvar]) // nvar
     block_col = np.empty(slot_start[n], np.int64)
-    blocks = np.empty((slot_start[n], nvar, nvar), PRECONDITIONER_DTYPE)
+    blocks = np.empty((slot_start[n], nvar, nvar))
     diag = np.empty(n, np.int64)
     for i in range(n):
         width = slot_start[i + 1] - slot_start[i]
@@ -233,7 +231,7 @@ class BlockGaussSeidelPreconditioner(BlockJacobiPreconditioner):
     order (D: the per-particle diagonal blocks, L / U: the pair blocks below / above them;
     Saad 2003, Iterative Methods for Sparse Linear Systems, sec. 10.2).  Set-up: block
     Jacobi's inverses of the matrix's block rows, no fill; one apply costs about one
-    product with the matrix (blocks in single precision, sums in double).
+    product with the matrix.
     It carries the coupling to neighbours that block Jacobi lacks: at N = 1e4, K = 50
     (white dwarf) GMRES needs 8 iterations to 1e-3 against block Jacobi's 18."""
 
