@@ -46,6 +46,21 @@ def test_block_sgs_applies_the_inverse_of_its_splitting():
     assert np.linalg.norm(m @ x - b) / np.linalg.norm(b) < 1e-12
 
 
+def test_the_unrolled_3d_sweep_is_the_generic_sweep_to_the_bit():
+    # the 5 x 5 kernel (3D) must only be faster: the same sums in the same order
+    from isfaa.integrators.implicit.linear import (_csr_to_blocks, _symmetric_block_gauss_seidel,
+                                                   _symmetric_block_gauss_seidel_5, invert_diagonal)
+
+    a, nvar = _block_matrix(n=60, seed=8)
+    rows = _csr_to_blocks(a.indptr, a.indices, a.data, nvar)
+    inv = invert_diagonal(rows[2], rows[3])
+    b = np.random.default_rng(2).normal(size=a.shape[0])
+    generic, unrolled = np.empty(b.size), np.empty(b.size)
+    _symmetric_block_gauss_seidel(*rows, inv, b, generic)
+    _symmetric_block_gauss_seidel_5(*rows, inv, b, unrolled)
+    np.testing.assert_array_equal(unrolled, generic)
+
+
 def _shifted_block_laplacian(n=300, nvar=5, coupling=5.0, seed=5):
     """I + c L (x) B for the graph Laplacian L of n points on a line, each joined to its 3
     nearest neighbours per side, B = I + dense noise of 0.05: the shape of an implicit step's

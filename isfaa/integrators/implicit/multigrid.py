@@ -26,7 +26,7 @@ import numpy as np
 import scipy.linalg as sla
 
 from ...timing import Timers
-from .linear import DirectSolver, _symmetric_block_gauss_seidel, as_block_rows, invert_diagonal
+from .linear import DirectSolver, as_block_rows, invert_diagonal, symmetric_block_gauss_seidel
 
 DEFAULT_RATIO = 8          # particles (then aggregates) per aggregate: an octree cell's 2^3
 DEFAULT_COARSE_NODES = 300  # the coarsest level's nodes (x nvar unknowns), solved densely
@@ -174,7 +174,7 @@ class AggregationMultigrid(DirectSolver):
             return sla.lu_solve(self._coarse_lu, b)
         level, inv = self.levels[k]
         x = np.empty(b.size)
-        _symmetric_block_gauss_seidel(*level, inv, b, x)
+        symmetric_block_gauss_seidel(*level, inv, b, x)
         if k + 1 < len(self.levels):
             r = np.empty(b.size)
             _residual(*level[:3], b, x, r)
@@ -182,7 +182,7 @@ class AggregationMultigrid(DirectSolver):
             _prolong_add(x, self._cycle(k + 1, _restrict(r, self.ratio, self.nvar, nc)), self.ratio, self.nvar)
             _residual(*level[:3], b, x, r)
             dx = np.empty(b.size)
-            _symmetric_block_gauss_seidel(*level, inv, r, dx)
+            symmetric_block_gauss_seidel(*level, inv, r, dx)
             x += dx
         return x
 
