@@ -368,3 +368,39 @@ def test_grad_h_jacobian_has_the_omega_derivatives_of_the_first_ring():
         j_an, j_fd = eye - DXDV * d_an, eye - DXDV * d_fd
         contraction = np.linalg.norm(eye - np.linalg.solve(j_an, j_fd), 2)
         assert contraction < 0.01, f"{dim}D contraction {contraction:.3g}"
+
+
+def _ring_pairs(n, reach):
+    """Symmetric, row-sorted pairs of n points on a ring, each joined to ``reach`` per side."""
+    rows = [sorted({(i + d) % n for d in range(-reach, reach + 1)} - {i}) for i in range(n)]
+    offsets = np.zeros(n + 1, np.int64)
+    offsets[1:] = np.cumsum([len(r) for r in rows])
+    return offsets, np.concatenate(rows).astype(np.int64)
+
+
+def test_newton_block_rows_hold_the_csr_newton_matrix():
+    # the block preconditioners read I - factor D as block rows, not as CSR: the same matrix
+    from isfaa.integrators.implicit.linear import _csr_to_blocks
+
+    jac = BlockJacobian.from_pairs(*_ring_pairs(12, 2), 5)
+    jac.blocks[:] = np.random.default_rng(0).normal(size=jac.blocks.shape)
+    system = jac.newton_system(0.3)
+    rows, ref = system.block_rows(), _csr_to_blocks(system.csr().indptr, system.csr().indices,
+                                                    system.csr().data, 5)
+    for got, want in zip(rows, ref):
+        np.testing.assert_array_equal(got, want)
+    assert system.block_rows() is rows  # built once
+
+
+def test_a_rebuilt_pattern_recycles_the_old_block_storage():
+    # an implicit step rebuilds its pair list about once per step at 1e4 (K = 45): the new
+    # Jacobian takes over the old one's storage (no fresh 150 MB of page faults), zeroed;
+    # a pattern beyond its 10 % headroom gets new storage
+    old = BlockJacobian.from_pairs(*_ring_pairs(40, 3), 5)
+    old.blocks[:] = 1.0
+    new = BlockJacobian.from_pairs(*_ring_pairs(40, 3), 5, recycle=old)
+    assert np.shares_memory(new.blocks, old.blocks) and not np.any(new.blocks)
+    assert old._store is None  # the old Jacobian gave its storage away
+    wider = BlockJacobian.from_pairs(*_ring_pairs(40, 6), 5, recycle=new)
+    assert not np.shares_memory(wider.blocks, new.blocks) and not np.any(wider.blocks)
+    assert wider.blocks.shape == (40 * 13, 5, 5)

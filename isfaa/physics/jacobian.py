@@ -115,7 +115,7 @@ class BlockJacobian:
     indptr: np.ndarray
     cols: np.ndarray
     blocks: np.ndarray
-    _store: tuple = field(default=None, repr=False)  # (values, Newton matrix) storage, >= the slots
+    _store: tuple | None = field(default=None, repr=False)  # (values, Newton matrix) storage, >= the slots
 
     @classmethod
     def from_pairs(cls, offsets, indices, nvar: int, recycle: "BlockJacobian | None" = None) -> "BlockJacobian":
