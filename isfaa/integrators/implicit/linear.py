@@ -46,7 +46,7 @@ class DirectSolver:
         self.factorizations = 0
         self.solves = 0
 
-    def factorize(self, a: sp.csr_matrix, pattern: object) -> None:
+    def factorize(self, a: sp.csr_matrix | NewtonMatrix, pattern: object) -> None:
         """Numerical factorisation of ``a``; the symbolic analysis is redone only when
         ``pattern`` (the owner of the sparsity structure) is not the one analysed last."""
         a = self._operand(a)
