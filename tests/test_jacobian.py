@@ -400,7 +400,31 @@ def test_a_rebuilt_pattern_recycles_the_old_block_storage():
     old.blocks[:] = 1.0
     new = BlockJacobian.from_pairs(*_ring_pairs(40, 3), 5, recycle=old)
     assert np.shares_memory(new.blocks, old.blocks) and not np.any(new.blocks)
-    assert old._store is None  # the old Jacobian gave its storage away
+    assert not old.in_use()  # the old Jacobian gave its storage away
     wider = BlockJacobian.from_pairs(*_ring_pairs(40, 6), 5, recycle=new)
     assert not np.shares_memory(wider.blocks, new.blocks) and not np.any(wider.blocks)
     assert wider.blocks.shape == (40 * 13, 5, 5)
+
+
+def test_a_stale_newton_matrix_raises_instead_of_reading_newer_values():
+    # every Newton matrix of one Jacobian reads the Jacobian's values and shares one buffer of
+    # block rows: a matrix used after a refill, after another matrix overwrote that buffer, or
+    # after a newer Jacobian took the storage over, would silently hold the newer numbers
+    jac = BlockJacobian.from_pairs(*_ring_pairs(12, 2), 5)
+    jac.blocks[:] = 1.0
+    first = jac.newton_system(0.3)
+    rows = first.block_rows()
+    second = jac.newton_system(0.6)
+    second.block_rows()  # the shared buffer now holds I - 0.6 D
+    with pytest.raises(RuntimeError, match="overwritten"):
+        first.block_rows()
+    assert np.shares_memory(second.block_rows().blocks, rows.blocks)
+    second.csr()  # CSR has its own storage, and the values did not change
+    jac.zero()
+    with pytest.raises(RuntimeError, match="refilled"):
+        second.csr()
+    third = jac.newton_system(0.3)
+    third.block_rows()
+    BlockJacobian.from_pairs(*_ring_pairs(12, 2), 5, recycle=jac)
+    with pytest.raises(RuntimeError, match="taken over"):
+        third.block_rows()

@@ -103,6 +103,16 @@ def _fill_blocks(blocks, slot_start, diag_slot, factor, out):
 
 
 @dataclass
+class BlockStore:
+    """Storage a Jacobian hands on to the next (``from_pairs`` with ``recycle``): the values
+    of D and one buffer for the blocks of I - factor D, with the count of that buffer's fills."""
+
+    values: np.ndarray
+    newton: np.ndarray
+    newton_fills: int = 0
+
+
+@dataclass
 class BlockJacobian:
     """Pattern (from a row-sorted pair list) and values of d f / d y.  Slot s of block row i
     (s in slot_start[i]:slot_start[i + 1]) holds the block of column particle block_col[s]."""
@@ -115,7 +125,8 @@ class BlockJacobian:
     indptr: np.ndarray
     cols: np.ndarray
     blocks: np.ndarray
-    _store: tuple | None = field(default=None, repr=False)  # (values, Newton matrix) storage, >= the slots
+    _store: BlockStore | None = field(default=None, repr=False)  # storage of the values and the Newton blocks
+    version: int = 0  # counts the fills (``zero``): a NewtonMatrix made before the last one is stale
 
     @classmethod
     def from_pairs(cls, offsets, indices, nvar: int, recycle: "BlockJacobian | None" = None) -> "BlockJacobian":
@@ -126,12 +137,12 @@ class BlockJacobian:
         slot_start, diag_slot, pair_slot, block_col, indptr, cols = _pattern(offsets, indices, nvar)
         slots = slot_start[-1]
         store = recycle._store if recycle is not None and recycle.nvar == nvar else None
-        if store is None or store[0].shape[0] < slots:
+        if store is None or store.values.shape[0] < slots:
             capacity = int(1.1 * slots) + 1
-            store = (np.zeros((capacity, nvar, nvar)), np.empty((capacity, nvar, nvar)))
+            store = BlockStore(np.zeros((capacity, nvar, nvar)), np.empty((capacity, nvar, nvar)))
         if recycle is not None:
-            recycle._store = None
-        blocks = store[0][:slots]
+            recycle._store = None  # its blocks are this one's now: its Newton matrices turn stale
+        blocks = store.values[:slots]
         blocks[:] = 0.0
         return cls(nvar, slot_start, diag_slot, pair_slot, block_col, indptr, cols, blocks, store)
 
@@ -141,7 +152,13 @@ class BlockJacobian:
         return n, n
 
     def zero(self) -> None:
+        """Clear the values for a new fill; Newton matrices made before it turn stale."""
         self.blocks[:] = 0.0
+        self.version += 1
+
+    def in_use(self) -> bool:
+        """Whether this Jacobian still owns its storage (``from_pairs`` with ``recycle`` takes it)."""
+        return self._store is not None
 
     def newton_matrix(self, factor: float) -> sp.csr_matrix:
         """CSR matrix I - factor * D (factor = theta dt)."""
@@ -152,8 +169,9 @@ class BlockJacobian:
     def newton_blocks(self, factor: float) -> "BlockRows":
         """I - factor * D as block rows (no CSR: what the block preconditioners read), in one
         buffer of the Jacobian's storage, overwritten by the next call."""
-        out = self._store[1][:self.blocks.shape[0]]
+        out = self._store.newton[:self.blocks.shape[0]]
         _fill_blocks(self.blocks, self.slot_start, self.diag_slot, factor, out)
+        self._store.newton_fills += 1
         return BlockRows(self.slot_start, self.block_col, out, self.diag_slot)
 
     def newton_system(self, factor: float) -> "NewtonMatrix":
@@ -180,26 +198,43 @@ class NewtonMatrix:
     """The Newton matrix I - factor * D of a :class:`BlockJacobian`, built in the layout a solver
     reads: ``csr()`` for PARDISO / SuperLU, ``block_rows()`` for the block preconditioners (at
     N = 1e4 the CSR fill and its conversion back to blocks took 0.4 s each per Jacobian).
-    Each is built once; the Jacobian's values must not change while it is in use, and the
+    Each is built once.  The Jacobian's values must not change while it is in use, and the
     block rows of every Newton matrix of one Jacobian share one buffer: a preconditioner
-    that reads them (block SGS) is factorised again from the newest."""
+    that reads them (block SGS) is factorised again from the newest.  Asking a matrix for a
+    layout after its Jacobian was refilled (``zero``) or gave its storage away, or for block
+    rows another matrix has since overwritten, raises ``RuntimeError``."""
 
     def __init__(self, jac: BlockJacobian, factor: float) -> None:
         self.jac, self.factor = jac, factor
+        self._version = jac.version
         self._csr = self._rows = None
+        self._rows_fill = -1  # the shared buffer's fill count when this matrix's rows were written
 
     @property
     def shape(self) -> tuple[int, int]:
         return self.jac.shape
 
+    def _check_current(self) -> None:
+        if not self.jac.in_use():
+            raise RuntimeError("stale Newton matrix: its Jacobian's storage was taken over by a newer Jacobian")
+        if self.jac.version != self._version:
+            raise RuntimeError("stale Newton matrix: its Jacobian was refilled after it was made "
+                               "(ask the Jacobian for a new one: newton_system)")
+
     def csr(self) -> sp.csr_matrix:
+        self._check_current()
         if self._csr is None:
             self._csr = self.jac.newton_matrix(self.factor)
         return self._csr
 
     def block_rows(self) -> BlockRows:
+        self._check_current()
         if self._rows is None:
             self._rows = self.jac.newton_blocks(self.factor)
+            self._rows_fill = self.jac._store.newton_fills
+        elif self._rows_fill != self.jac._store.newton_fills:
+            raise RuntimeError("stale Newton matrix: another Newton matrix of its Jacobian has overwritten the "
+                               "block rows they share")
         return self._rows
 
 

@@ -100,12 +100,20 @@ def frozen_tidal(pos, mass, eps, order, nodes, start, end, groups, offsets, node
     return out
 
 
+@nb.njit(cache=True, inline="always")
+def _tidal_terms(mphi, mcr, dx, dy, dz):
+    """The six components (xx, xy, xz, yy, yz, zz) of m [Phi I + (Phi_r / r) dx dx^T], given
+    m Phi and m Phi_r / r."""
+    return (mphi + mcr * dx * dx, mcr * dx * dy, mcr * dx * dz,
+            mphi + mcr * dy * dy, mcr * dy * dz, mphi + mcr * dz * dz)
+
+
 @nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
 def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl, nidx, n_n, flag, out):
     """T_t = -G sum_j m_j [Phi I + (Phi_r / r) r r^T] of the targets g0..g1-1 over ``n_m``
     monopoles and ``n_n`` leaf particles (Phi = 1/r^3, Phi_r / r = -3/r^5 beyond q_max eps_tj;
     the softened law ``pair_force_derivatives`` within, and not for t itself); the six
-    components summed in registers, stored once (symmetric by construction)."""
+    components (``_tidal_terms``) summed in registers, stored once (symmetric by construction)."""
     for t in range(g0, g1):
         xt, yt, zt, et = pos[t, 0], pos[t, 1], pos[t, 2], eps[t]
         txx = txy = txz = tyy = tyz = tzz = 0.0
@@ -116,12 +124,9 @@ def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl
             rinv2 = 1.0 / (dx * dx + dy * dy + dz * dz)
             mphi = ml[3, m] * rinv2 * np.sqrt(rinv2)
             mcr = -3.0 * mphi * rinv2
-            txx -= mphi + mcr * dx * dx
-            tyy -= mphi + mcr * dy * dy
-            tzz -= mphi + mcr * dz * dz
-            txy -= mcr * dx * dy
-            txz -= mcr * dx * dz
-            tyz -= mcr * dy * dz
+            axx, axy, axz, ayy, ayz, azz = _tidal_terms(mphi, mcr, dx, dy, dz)
+            txx, txy, txz = txx - axx, txy - axy, txz - axz
+            tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
         for m in range(n_n):  # leaf particles beyond the softening: point masses (vectorised)
             dx = xt - nl[0, m]
             dy = yt - nl[1, m]
@@ -133,12 +138,9 @@ def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl
             rinv2 = 1.0 / (r2 if newton else 1.0)
             mphi = (nl[3, m] if newton else 0.0) * rinv2 * np.sqrt(rinv2)
             mcr = -3.0 * mphi * rinv2
-            txx -= mphi + mcr * dx * dx
-            tyy -= mphi + mcr * dy * dy
-            tzz -= mphi + mcr * dz * dz
-            txy -= mcr * dx * dy
-            txz -= mcr * dx * dz
-            tyz -= mcr * dy * dz
+            axx, axy, axz, ayy, ayz, azz = _tidal_terms(mphi, mcr, dx, dy, dz)
+            txx, txy, txz = txx - axx, txy - axy, txz - axz
+            tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
         for m in range(n_n):  # softened pairs
             if not flag[m] or nidx[m] == t:
                 continue
@@ -150,13 +152,9 @@ def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl
                 r = np.sqrt(r2)
                 phi, phi_r = pair_force_derivatives(r, r2, 0.5 * (et + nl[4, m]), 3, force_tab, q_max)
                 mj = nl[3, m]
-                cr = phi_r / r
-                txx -= mj * (phi + cr * dx * dx)
-                tyy -= mj * (phi + cr * dy * dy)
-                tzz -= mj * (phi + cr * dz * dz)
-                txy -= mj * cr * dx * dy
-                txz -= mj * cr * dx * dz
-                tyz -= mj * cr * dy * dz
+                axx, axy, axz, ayy, ayz, azz = _tidal_terms(mj * phi, mj * phi_r / r, dx, dy, dz)
+                txx, txy, txz = txx - axx, txy - axy, txz - axz
+                tyy, tyz, tzz = tyy - ayy, tyz - ayz, tzz - azz
         i = order[t]
         out[i, 0, 0] = g_const * txx
         out[i, 0, 1] = out[i, 1, 0] = g_const * txy
