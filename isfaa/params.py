@@ -107,6 +107,9 @@ COMMON = {
                           "max |F| has not fallen over two iterations (convergence is judged in the max norm)",
                           choices=("max", "l2")),
     "newton_max_iter": Param(12, int, "", "Newton iterations before the step is rejected", minimum=1),
+    "newton_min_iter": Param(0, int, "", "Newton iterations every step takes even when its start already meets "
+                             "newton_tol (at a tolerance above a quiet star's residual, 0 accepts the unchanged "
+                             "start on every step: nothing moves)", minimum=0),
     "newton_rate_abort": Param(False, bool, "", "reject a step as soon as Newton's contraction rate over the "
                                "last two iterations predicts |F| above newton_tol after newton_max_iter"),
     "dt_growth": Param(2.0, float, "", "implicit: max growth of dt per step after a cut", minimum=1.0),

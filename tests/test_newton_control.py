@@ -176,3 +176,32 @@ def test_l2_merit_stops_when_the_max_norm_has_not_fallen_over_two_iterations():
 def test_unknown_merit_is_refused():
     with pytest.raises(ValueError, match="newton_merit"):
         NewtonOptions(merit="l1")
+
+
+@pytest.mark.parametrize("min_iter, iterations, final", [
+    (0, 0, 0.5),     # the start |F| = 0.5 already meets tol = 1: accepted unchanged
+    (1, 1, 0.05),    # one iteration taken anyway (the damped solver leaves 0.1 of |F|)
+    (2, 2, 0.005),
+])
+def test_min_iter_moves_a_start_that_already_meets_tol(min_iter, iterations, final):
+    # At a tolerance above a quiet star's own residual, Newton accepts the start of every step
+    # and nothing ever moves (measured: the 1e4 white dwarf at newton_tol = 1e-2 ran 80 steps
+    # with 0 iterations, E_kin exactly 0).  min_iter makes every step take iterations anyway.
+    opts = NewtonOptions(reuse="iteration", tol=1.0, min_iter=min_iter)
+    res = newton_solve(lambda y: y - 1.0, lambda y: (None, None), np.full(4, 0.5), np.ones(4), _Damped(0.9), opts)
+    assert res.converged and res.iterations == iterations
+    np.testing.assert_allclose(res.norms[-1], final)
+
+
+def test_a_forced_iteration_without_descent_keeps_the_converged_start():
+    # the start meets tol; the forced iteration's direction is uphill (no decrease at any
+    # lambda): the step is not rejected, the start is kept
+    opts = NewtonOptions(reuse="iteration", tol=1.0, min_iter=1)
+    res = newton_solve(lambda y: y - 1.0, lambda y: (None, None), np.full(4, 0.5), np.ones(4), _WrongSign(), opts)
+    assert res.converged and res.reason == ""
+    assert np.all(res.y == 0.5)
+
+
+def test_min_iter_above_max_iter_is_refused():
+    with pytest.raises(ValueError, match="newton_min_iter"):
+        NewtonOptions(max_iter=3, min_iter=4)

@@ -17,7 +17,9 @@ term sets.  White dwarf at K = 1000 with Eisenstat-Walker forcing: at ``reuse_ra
 3 of 4 Newton iterations refreshed it; without, N = 2000 kept the same 21-23 GMRES per
 step, N = 1e4 (0.375 s steps) took ~25 against ~22 and saved two Jacobians and set-ups
 (~5 s) per step.
-All norms are of the scaled residual F / scale.  Convergence is max |F / scale| < tol;
+All norms are of the scaled residual F / scale.  Convergence is max |F / scale| < tol
+after at least ``min_iter`` iterations (a start that meets tol is otherwise accepted as it
+is: at a tolerance above a quiet star's own residual no step would move anything);
 the line search's merit is that max norm (``merit="max"``) or the 2-norm (``"l2"``), the
 merit every inexact-Newton direction descends: GMRES reduces |J dy + F|_2, and a step
 that lowers the 2-norm can raise the max norm of a few rows.  With ``"l2"`` an attempt
@@ -71,6 +73,7 @@ def forcing_term(opts: "NewtonOptions", norms: list, eta_prev: float | None) -> 
 class NewtonOptions:
     tol: float = 1e-7          # converged when max |F_k / scale_k| < tol
     max_iter: int = 12
+    min_iter: int = 0          # iterations taken even when the start already meets tol
     solver: str = "direct"     # "direct" | "newton-krylov"
     reuse: str = "iteration"   # "iteration" (full Newton) | "step" | "steps" (modified Newton)
     reuse_ratio: float = 0.3   # modified Newton: refactorise when |F_new|/|F_old| exceeds this
@@ -88,6 +91,9 @@ class NewtonOptions:
     merit: str = "max"         # line-search merit: "max" (max |F / scale|) | "l2" (|F / scale|_2)
 
     def __post_init__(self) -> None:
+        if not 0 <= self.min_iter <= self.max_iter:
+            raise ValueError(f"parameter 'newton_min_iter' must be in [0, newton_max_iter = {self.max_iter}], "
+                             f"got {self.min_iter}")
         if self.merit not in MERITS:
             raise ValueError(f"parameter 'newton_merit' must be one of {', '.join(MERITS)}, got '{self.merit}'")
         if self.krylov_forcing not in FORCING:
@@ -156,7 +162,7 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
     own_factors = False  # the preconditioner was factorised within this solve
     eta = None  # GMRES relative tolerance of the last iteration
     for it in range(1, opts.max_iter + 1):
-        if norm < opts.tol:
+        if norm < opts.tol and it > opts.min_iter:
             res.converged = True
             break
         if not factored or opts.reuse == "iteration":
@@ -214,6 +220,8 @@ def newton_solve(residual: Callable, jacobian: Callable, y0: np.ndarray, scale: 
             break
     else:
         res.converged = norm < opts.tol
+    if not res.converged and norm < opts.tol:  # an iteration forced by min_iter found no better state
+        res.converged, res.reason = True, ""    # than one that already met tol (y is that state)
     if not res.converged and not res.reason:
         res.reason = f"not converged in {opts.max_iter} iterations (|F| = {norm:.2e})"
     res.y = y
