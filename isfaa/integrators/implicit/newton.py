@@ -73,7 +73,6 @@ def forcing_term(opts: "NewtonOptions", norms: list, eta_prev: float | None) -> 
 class NewtonOptions:
     tol: float = 1e-7          # converged when max |F_k / scale_k| < tol
     max_iter: int = 12
-    min_iter: int = 0          # iterations taken even when the start already meets tol
     solver: str = "direct"     # "direct" | "newton-krylov"
     reuse: str = "iteration"   # "iteration" (full Newton) | "step" | "steps" (modified Newton)
     reuse_ratio: float = 0.3   # modified Newton: refactorise when |F_new|/|F_old| exceeds this
@@ -89,6 +88,7 @@ class NewtonOptions:
     reflected_start: bool = False  # or from the reflected start of an omega dt >> 1 mode, if its residual is smaller
     rate_abort: bool = False   # give up once the contraction rate predicts no convergence within max_iter
     merit: str = "max"         # line-search merit: "max" (max |F / scale|) | "l2" (|F / scale|_2)
+    min_iter: int = 0          # iterations taken even when the start already meets tol
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_iter <= self.max_iter:
