@@ -78,6 +78,11 @@ WHITE_DWARF_PARAMS = {
     # E_int, inside the tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES
     # per step against 3.0 / 28 at 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
     "newton_tol": replace(COMMON["newton_tol"], default=1e-5),
+    # a star at rest in equilibrium has a small residual at the start of every step: at
+    # newton_tol 1e-2 the 1e4 star ran 80 K = 45 steps at 0 iterations and never moved
+    # (E_kin exactly 0, rho_c exactly constant); one iteration a step rules that out (at the
+    # default tolerance every step takes >= 2 anyway)
+    "newton_min_iter": replace(COMMON["newton_min_iter"], default=1),
     # a regrowth after a cut that converges at several times the held step's work per
     # simulated second is undone (N = 2000, K = 1000: 39 % less work at newton_tol 1e-4,
     # 21 % at 1e-7)
