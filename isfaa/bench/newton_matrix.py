@@ -48,6 +48,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from ..integrators.implicit.krylov import gmres_right
 from ..neighbours.geometry import separation
 
 RESULTS = Path("bench/results")
@@ -170,30 +171,12 @@ def _probe_errors(residual, a, y, scale, p, rng) -> dict:
 
 def right_preconditioned_gmres_history(matvec, precond, rhs, tol, maxiter) -> np.ndarray:
     """Relative residuals |b - A x_k| / |b|, k = 1, 2, ..., of GMRES on A M^-1 u = b, x = M^-1 u
-    (right preconditioning, no restart, modified Gram-Schmidt Arnoldi; Saad, Iterative
-    Methods for Sparse Linear Systems, 2003, alg. 9.5), until ``tol`` or ``maxiter``.  With the
-    preconditioner on the right the least-squares residual is the unpreconditioned one, so
-    every preconditioner is counted against the same measure.  (SciPy's ``pr_norm`` callback
-    reports a preconditioned residual that at K = 1000 stood 100x above the true one: solves
-    that had converged were counted as 'not within 200'.)"""
-    beta = np.linalg.norm(rhs)
-    basis = [rhs / beta]
-    hess = np.zeros((maxiter + 1, maxiter))
-    hist = []
-    for k in range(maxiter):
-        w = matvec(precond(basis[k]))
-        for i in range(k + 1):
-            hess[i, k] = w @ basis[i]
-            w = w - hess[i, k] * basis[i]
-        hess[k + 1, k] = np.linalg.norm(w)
-        e1 = np.zeros(k + 2)
-        e1[0] = beta
-        y = np.linalg.lstsq(hess[:k + 2, :k + 1], e1, rcond=None)[0]
-        hist.append(float(np.linalg.norm(hess[:k + 2, :k + 1] @ y - e1) / beta))
-        if hist[-1] < tol or hess[k + 1, k] == 0.0:
-            break
-        basis.append(w / hess[k + 1, k])
-    return np.array(hist)
+    until ``tol`` or ``maxiter`` (``krylov.gmres_right``, the solver Newton-Krylov runs).
+    With the preconditioner on the right the least-squares residual is the unpreconditioned
+    one, so every preconditioner is counted against the same measure.  (SciPy's ``pr_norm``
+    callback reports a preconditioned residual that at K = 1000 stood 100x above the true one:
+    solves that had converged were counted as 'not within 200'.)"""
+    return gmres_right(matvec, precond, rhs, tol, maxiter)[1]
 
 
 def _gmres_iterations(matvec, rhs, precond) -> tuple[float, float]:

@@ -41,10 +41,10 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 import numpy as np
-import scipy.sparse.linalg as spla
 
 from ...physics.eos.base import EOSRangeError
 from ..state import NumericalInstability
+from .krylov import gmres_right
 from .linear import KRYLOV_ONLY, PRECONDITIONERS
 
 
@@ -265,16 +265,9 @@ def fd_matvec(residual, y, f, scale):
 
 
 def _krylov_step(residual, y, f, scale, solver, opts, eta):
-    """GMRES to relative tolerance ``eta`` on the finite-difference J v, preconditioned by
-    the sparse factorisation."""
-    n = y.size
-    f_scaled = f / scale
-    # dtype given: else SciPy probes each operator once on a zero vector to infer it, which
-    # costs one preconditioner solve per GMRES call (5 % of a 1e4 white-dwarf run at K = 10)
-    a = spla.LinearOperator((n, n), matvec=fd_matvec(residual, y, f, scale), dtype=float)
-    m = spla.LinearOperator((n, n), matvec=lambda r: solver.solve(r * scale) / scale, dtype=float)
-    count = [0]
-    z, info = spla.gmres(a, -f_scaled, M=m, rtol=eta, restart=opts.krylov_maxiter,
-                         maxiter=1, callback=lambda _: count.__setitem__(0, count[0] + 1),
-                         callback_type="pr_norm")
-    return z * scale, count[0]
+    """GMRES to |F + J dy| <= eta |F| (scaled) on the finite-difference J v, preconditioned
+    on the right by the solver (``krylov.gmres_right``): one residual evaluation per
+    iteration, none to check the result."""
+    z, history = gmres_right(fd_matvec(residual, y, f, scale), lambda r: solver.solve(r * scale) / scale,
+                             -f / scale, eta, opts.krylov_maxiter)
+    return z * scale, history.size

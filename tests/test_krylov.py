@@ -1,0 +1,61 @@
+"""Right-preconditioned GMRES (isfaa/integrators/implicit/krylov.py), the Newton-Krylov solver:
+its residual estimate is the true unpreconditioned residual, and it spends one product with
+A per iteration (one finite-difference residual in Newton-Krylov), none to check the result."""
+import numpy as np
+import pytest
+
+from isfaa.integrators.implicit.krylov import gmres_right
+
+
+def _system(n=80, seed=0):
+    rng = np.random.default_rng(seed)
+    a = np.diag(np.linspace(1.0, 30.0, n)) + rng.normal(size=(n, n)) / np.sqrt(n)  # nonsymmetric
+    precond = np.diag(1.0 / np.diag(a))  # Jacobi: a fixed linear operator
+    return a, precond, rng.normal(size=n)
+
+
+class _Counted:
+    def __init__(self, m):
+        self.m, self.calls = m, 0
+
+    def __call__(self, v):
+        self.calls += 1
+        return self.m @ v
+
+
+@pytest.mark.parametrize("rtol", [1e-1, 1e-3, 1e-8])
+def test_stops_on_the_true_residual_with_one_product_per_iteration(rtol):
+    a, m, b = _system()
+    matvec, precond = _Counted(a), _Counted(m)
+    x, history = gmres_right(matvec, precond, b, rtol, 60)
+    true = np.linalg.norm(b - a @ x) / np.linalg.norm(b)
+    # the least-squares residual is the unpreconditioned one up to rounding of the Arnoldi basis
+    assert true == pytest.approx(history[-1], rel=1e-6)
+    assert true <= rtol and np.all(history[:-1] > rtol)  # the first iteration that meets rtol
+    assert matvec.calls == history.size and precond.calls == history.size + 1
+
+
+def test_history_is_the_residual_of_every_iterate():
+    a, m, b = _system(seed=1)
+    _, history = gmres_right(lambda v: a @ v, lambda v: m @ v, b, 1e-10, 12)
+    for k in (1, 4, 12):
+        x_k, h_k = gmres_right(lambda v: a @ v, lambda v: m @ v, b, 0.0, k)
+        np.testing.assert_allclose(h_k, history[:k], rtol=1e-10)
+        assert np.linalg.norm(b - a @ x_k) / np.linalg.norm(b) == pytest.approx(history[k - 1], rel=1e-6)
+    assert np.all(np.diff(history) <= 0.0)  # GMRES residuals never grow
+
+
+def test_exhausted_solve_returns_maxiter_iterations_and_its_best_iterate():
+    a, _, b = _system()
+    x, history = gmres_right(lambda v: a @ v, lambda v: v, b, 1e-12, 5)
+    assert history.size == 5 and history[-1] > 1e-12
+    assert np.linalg.norm(b - a @ x) / np.linalg.norm(b) == pytest.approx(history[-1], rel=1e-6)
+
+
+def test_zero_rhs_and_breakdown():
+    x, history = gmres_right(lambda v: v, lambda v: v, np.zeros(6), 1e-3, 10)
+    assert np.all(x == 0.0) and history.size == 0
+    b = np.arange(1.0, 7.0)  # A = 2 I: the first Krylov vector holds the solution (breakdown)
+    x, history = gmres_right(lambda v: 2.0 * v, lambda v: v, b, 0.0, 10)
+    assert history.size == 1
+    np.testing.assert_allclose(x, b / 2.0, rtol=1e-14)
