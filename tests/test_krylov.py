@@ -1,10 +1,12 @@
-"""Right-preconditioned GMRES (isfaa/integrators/implicit/krylov.py), the Newton-Krylov solver:
-its residual estimate is the true unpreconditioned residual, and it spends one product with
-A per iteration (one finite-difference residual in Newton-Krylov), none to check the result."""
+"""GMRES of Newton-Krylov (isfaa/integrators/implicit/krylov.py): on the left it stops where
+SciPy's gmres stops, with the same iterate; on the right its residual estimate is the true
+unpreconditioned residual; either way it spends one product with A per iteration (one
+finite-difference residual in Newton-Krylov) and none to check the result."""
 import numpy as np
 import pytest
+import scipy.sparse.linalg as spla
 
-from isfaa.integrators.implicit.krylov import gmres_right
+from isfaa.integrators.implicit.krylov import gmres, gmres_right
 
 
 def _system(n=80, seed=0):
@@ -59,3 +61,21 @@ def test_zero_rhs_and_breakdown():
     x, history = gmres_right(lambda v: 2.0 * v, lambda v: v, b, 0.0, 10)
     assert history.size == 1
     np.testing.assert_allclose(x, b / 2.0, rtol=1e-14)
+
+
+@pytest.mark.parametrize("rtol", [1e-1, 1e-3, 1e-8])
+def test_left_preconditioned_matches_scipy_with_one_product_fewer(rtol):
+    # the reference: SciPy's gmres (left preconditioning, no restart), which stops on the
+    # preconditioned residual |M^-1 (b - A x)| <= rtol |M^-1 b| and then spends one more
+    # product with A on b - A x
+    a, m, b = _system(seed=2)
+    count = []
+    ref, _ = spla.gmres(spla.aslinearoperator(a), b, M=spla.aslinearoperator(m), rtol=rtol, restart=60, maxiter=1,
+                        callback=count.append, callback_type="pr_norm")
+    matvec, precond = _Counted(a), _Counted(m)
+    x, history = gmres(matvec, precond, b, rtol, 60)
+    assert history.size == len(count)
+    np.testing.assert_allclose(x, ref, rtol=1e-9, atol=1e-12 * np.max(np.abs(ref)))
+    assert matvec.calls == history.size and precond.calls == history.size + 1
+    pre_res = np.linalg.norm(m @ (b - a @ x)) / np.linalg.norm(m @ b)
+    assert pre_res == pytest.approx(history[-1], rel=1e-6) and pre_res <= rtol

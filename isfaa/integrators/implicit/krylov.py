@@ -1,14 +1,16 @@
-"""GMRES with right preconditioning, for Newton-Krylov.
+"""GMRES for Newton-Krylov, preconditioned on the left or on the right.
 
-Solves A x = b as A M^-1 u = b, x = M^-1 u, by Arnoldi with modified Gram-Schmidt and
-Givens rotations, without restart (Saad 2003, Iterative Methods for Sparse Linear Systems,
-alg. 9.5 and sec. 6.5.3).  With M on the right the least-squares residual that the
-rotations update is the unpreconditioned |b - A x_k|, which is what the inexact-Newton
-forcing term bounds (|F + J s| <= eta |F|; Eisenstat & Walker 1996), so the solve stops on
-it without a product with A to check it.  SciPy's ``gmres`` preconditions on the left: it
-stops on |M^-1 (b - A x_k)| (100x above the true residual at K = 1000 on the white dwarf,
-``bench/newton_matrix.py``) and computes b - A x once more at the end, which with the
-finite-difference J v of Newton-Krylov is one whole residual evaluation per Newton iteration.
+Arnoldi with modified Gram-Schmidt and Givens rotations, without restart (Saad 2003,
+Iterative Methods for Sparse Linear Systems, alg. 9.4-9.5 and sec. 6.5.3), on
+M^-1 A x = M^-1 b (left) or A M^-1 u = b, x = M^-1 u (right).  The rotations update the
+least-squares residual, and the solve stops on it: |M^-1 (b - A x_k)| <= rtol |M^-1 b|
+(left) or |b - A x_k| <= rtol |b| (right: the unpreconditioned residual, the measure of
+``bench/newton_matrix.py``, where every preconditioner is judged alike).  Unlike SciPy's
+``gmres`` it computes no b - A x to check the result, which with the finite-difference
+J v of Newton-Krylov is a whole residual evaluation per Newton iteration, nor M^-1 b twice.
+Newton-Krylov preconditions on the left: on the 1e4 white dwarf at K = 45 and 90 the right
+variant's stricter stop took more GMRES iterations (9.8 against 8.0 a step at K = 45) than
+the evaluation it saves.
 """
 from __future__ import annotations
 
@@ -17,13 +19,29 @@ from typing import Callable
 import numpy as np
 
 
+def gmres(matvec: Callable, precond: Callable, b: np.ndarray, rtol: float, maxiter: int,
+          right: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """(x, history): x after the first k <= ``maxiter`` iterations whose least-squares
+    residual (preconditioned on the left, true on the right) is <= rtol times its value at
+    x = 0, or at a breakdown (the Krylov space holds the solution); history[k - 1] is that
+    relative residual at iteration k.  ``precond`` must be a fixed linear operator.  Costs k
+    products with A and k + 1 preconditioner applies; keeps k + 1 vectors of b's size."""
+    if right:
+        operator, start = (lambda v: matvec(precond(v))), b
+    else:
+        operator, start = (lambda v: precond(matvec(v))), precond(b)
+    u, history = _arnoldi_solve(operator, start, rtol, maxiter)
+    return (precond(u) if right and history.size else u), history
+
+
 def gmres_right(matvec: Callable, precond: Callable, b: np.ndarray, rtol: float,
                 maxiter: int) -> tuple[np.ndarray, np.ndarray]:
-    """(x, history): x after the first k <= ``maxiter`` iterations whose least-squares
-    residual |b - A x_k| <= rtol |b| (or at a breakdown, where the Krylov space holds the
-    solution), and history[k - 1] = |b - A x_k| / |b| of every iteration.  ``precond`` must
-    be a fixed linear operator (x is rebuilt as M^-1 (V y) with one more apply).  Costs k
-    products with A and k + 1 preconditioner applies; keeps k + 1 vectors of b's size."""
+    """``gmres`` preconditioned on the right: history[k - 1] = |b - A x_k| / |b|."""
+    return gmres(matvec, precond, b, rtol, maxiter, right=True)
+
+
+def _arnoldi_solve(operator: Callable, b: np.ndarray, rtol: float, maxiter: int) -> tuple[np.ndarray, np.ndarray]:
+    """Unpreconditioned GMRES on ``operator`` u = b from u = 0: (u, relative residuals)."""
     beta = float(np.linalg.norm(b))
     if beta == 0.0:
         return np.zeros_like(b), np.zeros(0)
@@ -34,7 +52,7 @@ def gmres_right(matvec: Callable, precond: Callable, b: np.ndarray, rtol: float,
     g[0] = beta
     history = []
     for k in range(maxiter):
-        w = matvec(precond(basis[k]))
+        w = operator(basis[k])
         for i in range(k + 1):
             hess[i, k] = w @ basis[i]
             w = w - hess[i, k] * basis[i]
@@ -55,7 +73,7 @@ def gmres_right(matvec: Callable, precond: Callable, b: np.ndarray, rtol: float,
     u = np.zeros_like(b)
     for coef, v in zip(y, basis):
         u += coef * v
-    return precond(u), np.asarray(history)
+    return u, np.asarray(history)
 
 
 def _back_substitute(upper: np.ndarray, rhs: np.ndarray) -> np.ndarray:

@@ -3,8 +3,8 @@
 Linear step J dy = -F by a sparse direct factorisation of the analytic Jacobian, either
 fresh every iteration (full Newton), reused across iterations (``reuse="step"``) or also
 across steps (``"steps"``) as modified Newton, refreshed when the residual ratio exceeds
-``reuse_ratio`` or a stale factorisation gives no descent, or as the preconditioner
-of GMRES on the exact Jacobian-vector product
+``reuse_ratio`` or a stale factorisation gives no descent, or as the
+preconditioner of GMRES (``krylov.py``) on the exact Jacobian-vector product
     J v ~ [F(y + eps v) - F(y)] / eps                   (Knoll & Keyes 2004, JCP 193, 357)
 (Jacobian-free Newton-Krylov), preconditioned either by that factorisation or, far
 cheaper at large N, by the inverses of the per-particle diagonal blocks (block Jacobi:
@@ -44,7 +44,7 @@ import numpy as np
 
 from ...physics.eos.base import EOSRangeError
 from ..state import NumericalInstability
-from .krylov import gmres_right
+from .krylov import gmres
 from .linear import KRYLOV_ONLY, PRECONDITIONERS
 
 
@@ -265,9 +265,9 @@ def fd_matvec(residual, y, f, scale):
 
 
 def _krylov_step(residual, y, f, scale, solver, opts, eta):
-    """GMRES to |F + J dy| <= eta |F| (scaled) on the finite-difference J v, preconditioned
-    on the right by the solver (``krylov.gmres_right``): one residual evaluation per
-    iteration, none to check the result."""
-    z, history = gmres_right(fd_matvec(residual, y, f, scale), lambda r: solver.solve(r * scale) / scale,
-                             -f / scale, eta, opts.krylov_maxiter)
+    """GMRES to relative tolerance ``eta`` (preconditioned residual) on the finite-difference
+    J v, preconditioned on the left by the solver (``krylov.gmres``): one residual
+    evaluation per iteration, none to check the result."""
+    z, history = gmres(fd_matvec(residual, y, f, scale), lambda r: solver.solve(r * scale) / scale,
+                       -f / scale, eta, opts.krylov_maxiter)
     return z * scale, history.size
