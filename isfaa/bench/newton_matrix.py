@@ -171,7 +171,8 @@ def _probe_errors(residual, a, y, scale, p, rng) -> dict:
 
 def right_preconditioned_gmres_history(matvec, precond, rhs, tol, maxiter) -> np.ndarray:
     """Relative residuals |b - A x_k| / |b|, k = 1, 2, ..., of GMRES on A M^-1 u = b, x = M^-1 u
-    until ``tol`` or ``maxiter`` (``krylov.gmres_right``, the solver Newton-Krylov runs).
+    until ``tol`` or ``maxiter`` (``krylov.gmres_right``; Newton-Krylov runs the same GMRES
+    preconditioned on the left).
     With the preconditioner on the right the least-squares residual is the unpreconditioned
     one, so every preconditioner is counted against the same measure.  (SciPy's ``pr_norm``
     callback reports a preconditioned residual that at K = 1000 stood 100x above the true one:
