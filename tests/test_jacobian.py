@@ -419,12 +419,17 @@ def test_a_stale_newton_matrix_raises_instead_of_reading_newer_values():
     with pytest.raises(RuntimeError, match="overwritten"):
         first.block_rows()
     assert np.shares_memory(second.block_rows().blocks, rows.blocks)
-    second.csr()  # CSR has its own storage, and the values did not change
+    built = second.csr()  # CSR is a copy: built before a refill, it stays valid after it
     jac.zero()
+    assert second.csr() is built
     with pytest.raises(RuntimeError, match="refilled"):
-        second.csr()
+        first.csr()  # built after the refill: from values first was not made of
     third = jac.newton_system(0.3)
     third.block_rows()
-    BlockJacobian.from_pairs(*_ring_pairs(12, 2), 5, recycle=jac)
+    newer = BlockJacobian.from_pairs(*_ring_pairs(12, 2), 5, recycle=jac)
     with pytest.raises(RuntimeError, match="taken over"):
+        jac.newton_system(0.3).csr()
+    third.block_rows()  # the buffer is the newer Jacobian's now, but not yet written by it
+    newer.newton_system(0.3).block_rows()
+    with pytest.raises(RuntimeError, match="overwritten"):
         third.block_rows()

@@ -200,14 +200,15 @@ class NewtonMatrix:
     N = 1e4 the CSR fill and its conversion back to blocks took 0.4 s each per Jacobian).
     Each is built once.  The Jacobian's values must not change while it is in use, and the
     block rows of every Newton matrix of one Jacobian share one buffer: a preconditioner
-    that reads them (block SGS) is factorised again from the newest.  Asking a matrix for a
-    layout after its Jacobian was refilled (``zero``) or gave its storage away, or for block
-    rows another matrix has since overwritten, raises ``RuntimeError``."""
+    that reads them (block SGS) is factorised again from the newest.  Building a layout after
+    the Jacobian was refilled (``zero``) or gave its storage away, or asking for block rows
+    another matrix has since overwritten, raises ``RuntimeError`` (a CSR once built is a copy
+    and stays valid)."""
 
     def __init__(self, jac: BlockJacobian, factor: float) -> None:
         self.jac, self.factor = jac, factor
         self._version = jac.version
-        self._csr = self._rows = None
+        self._csr = self._rows = self._rows_store = None
         self._rows_fill = -1  # the shared buffer's fill count when this matrix's rows were written
 
     @property
@@ -222,19 +223,20 @@ class NewtonMatrix:
                                "(ask the Jacobian for a new one: newton_system)")
 
     def csr(self) -> sp.csr_matrix:
-        self._check_current()
         if self._csr is None:
+            self._check_current()
             self._csr = self.jac.newton_matrix(self.factor)
         return self._csr
 
     def block_rows(self) -> BlockRows:
-        self._check_current()
         if self._rows is None:
+            self._check_current()
             self._rows = self.jac.newton_blocks(self.factor)
-            self._rows_fill = self.jac._store.newton_fills
-        elif self._rows_fill != self.jac._store.newton_fills:
-            raise RuntimeError("stale Newton matrix: another Newton matrix of its Jacobian has overwritten the "
-                               "block rows they share")
+            self._rows_store = self.jac._store  # follows the buffer to a Jacobian that takes it over
+            self._rows_fill = self._rows_store.newton_fills
+        elif self._rows_fill != self._rows_store.newton_fills:
+            raise RuntimeError("stale Newton matrix: another Newton matrix has overwritten the block rows "
+                               "they share (of its Jacobian, or of one that took its storage over)")
         return self._rows
 
 

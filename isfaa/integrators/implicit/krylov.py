@@ -55,7 +55,7 @@ def _arnoldi_solve(operator: Callable, b: np.ndarray, rtol: float, maxiter: int)
         w = operator(basis[k])
         for i in range(k + 1):
             hess[i, k] = w @ basis[i]
-            w = w - hess[i, k] * basis[i]
+            w = w - hess[i, k] * basis[i]  # not in place: an operator may return its argument
         h_next = float(np.linalg.norm(w))
         for i in range(k):  # the earlier rotations on the new column
             hess[i, k], hess[i + 1, k] = (cos[i] * hess[i, k] + sin[i] * hess[i + 1, k],
