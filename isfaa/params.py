@@ -93,6 +93,9 @@ COMMON = {
     "krylov_forcing": Param("constant", str, "", "Newton-Krylov: GMRES tolerance per Newton iteration, "
                             "constant 1e-3 or Eisenstat-Walker (loose far from the root, 0.1 down to 1e-3)",
                             choices=("constant", "eisenstat-walker")),
+    "krylov_side": Param("left", str, "", "Newton-Krylov: GMRES preconditioned on the left (stops on the "
+                         "preconditioned residual) or on the right (stops on the true |F + J dy|)",
+                         choices=("left", "right")),
     "jacobian_reuse": Param("iteration", str, "", "refactorise every Newton iteration; or keep the "
                             "factorisation within a step / across steps (modified Newton)",
                             choices=("iteration", "step", "steps")),

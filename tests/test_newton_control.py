@@ -205,3 +205,38 @@ def test_a_forced_iteration_without_descent_keeps_the_converged_start():
 def test_min_iter_above_max_iter_is_refused():
     with pytest.raises(ValueError, match="newton_min_iter"):
         NewtonOptions(max_iter=3, min_iter=4)
+
+
+class _Diagonal(_Identity):
+    """M^-1 = diag(d): a preconditioner that weighs some rows of the residual far below the rest."""
+
+    def __init__(self, d):
+        self.d = d
+
+    def solve(self, b):
+        return self.d * b
+
+
+@pytest.mark.parametrize("side", ["left", "right"])
+def test_krylov_side_sets_which_residual_gmres_stops_on(side):
+    # One Newton iteration on the linear problem (the line search takes the full step, so
+    # y_1 = dy).  Preconditioned on the right, GMRES stops on the true residual:
+    # |A y_1 - b| <= 1e-3 |b| (measured 8.4e-4, 47 iterations).  On the left it stops on
+    # |M^-1 (A y_1 - b)|, and an M^-1 that shrinks half of the rows 100-fold hides their
+    # residual: the preconditioned one meets 1e-3 (9.8e-4), the true one stays at 7.8e-2.
+    residual, jacobian, y0, scale = _linear_problem()
+    d = np.where(np.arange(y0.size) % 2 == 0, 1.0, 1e-2)
+    opts = NewtonOptions(solver="newton-krylov", krylov_tol=1e-3, krylov_maxiter=60, max_iter=1,
+                         krylov_side=side)
+    res = newton_solve(residual, jacobian, y0, scale, _Diagonal(d), opts)
+    true_rel = np.linalg.norm(residual(res.y)) / np.linalg.norm(residual(y0))
+    prec_rel = np.linalg.norm(d * residual(res.y)) / np.linalg.norm(d * residual(y0))
+    if side == "right":
+        assert true_rel <= 1e-3
+    else:
+        assert prec_rel <= 1e-3 < true_rel
+
+
+def test_unknown_krylov_side_is_refused():
+    with pytest.raises(ValueError, match="krylov_side.*left, right"):
+        NewtonOptions(solver="newton-krylov", krylov_side="both")

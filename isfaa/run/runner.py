@@ -72,7 +72,8 @@ def _newton_options(values: dict) -> NewtonOptions:
                              krylov_forcing=values["krylov_forcing"],
                              preconditioner=values["preconditioner"], predictor=values["newton_predictor"],
                              reflected_start=values["newton_reflected_start"], rate_abort=values["newton_rate_abort"],
-                             merit=values["newton_merit"], min_iter=values["newton_min_iter"])
+                             merit=values["newton_merit"], min_iter=values["newton_min_iter"],
+                             krylov_side=values["krylov_side"])
     except ValueError as err:
         raise ParameterError(str(err)) from None
 

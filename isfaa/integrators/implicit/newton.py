@@ -50,6 +50,7 @@ from .linear import KRYLOV_ONLY, PRECONDITIONERS
 
 FORCING = ("constant", "eisenstat-walker")
 MERITS = ("max", "l2")
+KRYLOV_SIDES = ("left", "right")
 EW_GAMMA, EW_ALPHA, EW_MAX = 0.9, 2.0, 0.1  # Eisenstat & Walker 1996, choice 2, capped at 0.1
 
 
@@ -89,11 +90,16 @@ class NewtonOptions:
     rate_abort: bool = False   # give up once the contraction rate predicts no convergence within max_iter
     merit: str = "max"         # line-search merit: "max" (max |F / scale|) | "l2" (|F / scale|_2)
     min_iter: int = 0          # iterations taken even when the start already meets tol
+    krylov_side: str = "left"  # GMRES preconditioned on the "left" (stops on |M^-1 (F + J dy)|) or the
+                               # "right" (stops on the true |F + J dy|, the inexact-Newton condition)
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_iter <= self.max_iter:
             raise ValueError(f"parameter 'newton_min_iter' must be in [0, newton_max_iter = {self.max_iter}], "
                              f"got {self.min_iter}")
+        if self.krylov_side not in KRYLOV_SIDES:
+            raise ValueError(f"parameter 'krylov_side' must be one of {', '.join(KRYLOV_SIDES)}, "
+                             f"got '{self.krylov_side}'")
         if self.merit not in MERITS:
             raise ValueError(f"parameter 'newton_merit' must be one of {', '.join(MERITS)}, got '{self.merit}'")
         if self.krylov_forcing not in FORCING:
@@ -265,9 +271,10 @@ def fd_matvec(residual, y, f, scale):
 
 
 def _krylov_step(residual, y, f, scale, solver, opts, eta):
-    """GMRES to relative tolerance ``eta`` (preconditioned residual) on the finite-difference
-    J v, preconditioned on the left by the solver (``krylov.gmres``): one residual
-    evaluation per iteration, none to check the result."""
+    """GMRES to relative tolerance ``eta`` on the finite-difference J v, preconditioned by
+    the solver (``krylov.gmres``) on the left (the preconditioned residual meets eta) or
+    on the right (the true one does, |F + J dy| <= eta |F|): one residual evaluation per
+    iteration, none to check the result."""
     z, history = gmres(fd_matvec(residual, y, f, scale), lambda r: solver.solve(r * scale) / scale,
-                       -f / scale, eta, opts.krylov_maxiter)
+                       -f / scale, eta, opts.krylov_maxiter, right=opts.krylov_side == "right")
     return z * scale, history.size
