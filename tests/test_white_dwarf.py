@@ -211,13 +211,12 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     # level in rho_c (relaxation probe E_kin ~9e-5 |E_grav|), so the implicit run is held
     # to the explicit one: rho_c within 1 % of it, E_kin and the energy drift within the
     # issue's 1e-3 |E_grav|.  Measured (stellar EOS, tree gravity, Cullen-Dehnen switch,
-    # 2026-12-18, the scene's newton_tol 1e-5, reflected start, 2-norm line-search merit
-    # and rate abort): rho_c 5.307e7 against the explicit 5.313e7; 5 steps, three of 0.75 s
-    # (64-69 dt_Courant), then one cut to 0.375 s (33-35), 3-6 Newton and 12-44 GMRES
-    # iterations per step, 22 and 143 in all (with the max-norm merit: the same steps, 32
-    # and 220; before the reflected start and the Newton-Krylov refresh change 31 and 312;
-    # at newton_tol 1e-7: 36 and 323).  Newton's limit is a physical step of ~0.4-0.75 s
-    # (~0.3-0.5 t_dyn).
+    # 2026-12-19, the scene's defaults: newton_tol 1e-5, 2-norm line-search merit and rate
+    # abort, no reflected start): rho_c 5.3075e7 against the explicit 5.313e7; 5 steps, three
+    # of 0.75 s (64-69 dt_Courant), then one cut to 0.375 s (33-35), 3-8 Newton and 11-91
+    # GMRES iterations per step, 24 and 240 in all (with the reflected start: the same steps,
+    # 27 and 184; on the machine of 2026-12-18, 22 and 143).  Newton's limit is a physical
+    # step of ~0.4-0.75 s (~0.3-0.5 t_dyn).
     common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
     ref = _run_wd(tmp_path, "explicit", **common).summary
     rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,

@@ -87,10 +87,11 @@ WHITE_DWARF_PARAMS = {
     # simulated second is undone (N = 2000, K = 1000: 39 % less work at newton_tol 1e-4,
     # 21 % at 1e-7)
     "regrowth_work_ratio": replace(COMMON["regrowth_work_ratio"], default=1.0),
-    # beyond ~t_dyn / 10 every mode of the star has omega dt >> 1 and the centred scheme
-    # turns it by ~pi per step: the reflected start's residual is 3-8x smaller than y0's
-    # (N = 1e4, K = 1000, 0.375 s steps: 5e-2 against 1.2-2.5e-1), for one residual a step
-    "newton_reflected_start": replace(COMMON["newton_reflected_start"], default=True),
+    # no reflected start (newton_reflected_start, the common default False): with the 2-norm
+    # merit and newton_tol 1e-3 it cost more than its one residual a step saved at every K
+    # measured (2026-12-19, N = 1e4, quiet Wendland star, 15 s; Newton + GMRES iterations
+    # with / without it): K = 45 1022 / 862, K = 90 1424 / 1171, K = 1000 1629 / 1526; N = 2000
+    # at newton_tol 1e-5: K = 100 1052 / 919, K = 1000 1187 / 1125 (docs/measurements.md)
     # at K = 1000 the max-norm line search stalls on a few rows the inexact-Newton
     # direction does not lower; the 2-norm merit with the rate abort cut the solver work
     # 2.5x at N = 2000 (632 against 1575 Newton + GMRES iterations over 15 s) and 1.6x at

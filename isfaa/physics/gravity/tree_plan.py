@@ -23,8 +23,8 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from .tree_build import NODE_COM, NODE_MASS, NODE_Q, node_moments
-from .tree_walk import N_CHUNKS, group_box, node_test, sum_group
+from .tree_build import NODE_MASS, node_moments
+from .tree_walk import N_CHUNKS, group_box, node_test, push_multipole, push_near, sum_group
 
 MULTIPOLE, LEAF = 0, 1
 
@@ -106,18 +106,11 @@ def gather_group(g, pos, mass, eps, nodes, start, end, offsets, node, kind, ml, 
     for e in range(offsets[g], offsets[g + 1]):
         k = node[e]
         if kind[e] == MULTIPOLE:
-            row = nodes[k]
-            ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
-            ml[3, n_m] = row[NODE_MASS]
-            for c in range(6):
-                ml[4 + c, n_m] = row[NODE_Q + c]
+            push_multipole(ml, n_m, nodes[k])
             n_m += 1
         else:
             for j in range(start[k], end[k]):
-                nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
-                nl[3, n_n] = mass[j]
-                nl[4, n_n] = eps[j]
-                nidx[n_n] = j
+                push_near(nl, nidx, n_n, j, pos, mass, eps)
                 n_n += 1
     return n_m, n_n
 

@@ -170,6 +170,24 @@ def node_test(row, box, q_max):
     return far, far and dx * dx + dy * dy + dz * dz > row[NODE_ROPEN2]
 
 
+@nb.njit(cache=True, inline="always")
+def push_multipole(ml, n_m, row):
+    """ml[:, n_m] = the accepted node ``row``'s centre of mass, mass and 6 quadrupole components."""
+    ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
+    ml[3, n_m] = row[NODE_MASS]
+    for c in range(6):
+        ml[4 + c, n_m] = row[NODE_Q + c]
+
+
+@nb.njit(cache=True, inline="always")
+def push_near(nl, nidx, n_n, j, pos, mass, eps):
+    """nl[:, n_n] = particle j's position, mass and softening; nidx[n_n] = j (sorted index)."""
+    nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
+    nl[3, n_n] = mass[j]
+    nl[4, n_n] = eps[j]
+    nidx[n_n] = j
+
+
 @nb.njit(cache=True, fastmath=True, error_model="numpy")  # no division checks: vectorises
 def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_const,
                 force_tab, pot_tab, pot_slope, q_max, ml, pl, nl, nidx, flag, acc, phi):
@@ -187,10 +205,7 @@ def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_c
             continue
         far, accept = node_test(row, box, q_max)
         if accept:
-            ml[0, n_m], ml[1, n_m], ml[2, n_m] = row[NODE_COM], row[NODE_COM + 1], row[NODE_COM + 2]
-            ml[3, n_m] = row[NODE_MASS]
-            for c in range(6):
-                ml[4 + c, n_m] = row[NODE_Q + c]
+            push_multipole(ml, n_m, row)
             n_m += 1
             k = nxt[k]
         elif leaf[k]:
@@ -201,10 +216,7 @@ def _walk_group(g0, g1, pos, mass, eps, order, nodes, start, end, nxt, leaf, g_c
                     n_p += 1
             else:
                 for j in range(start[k], end[k]):
-                    nl[0, n_n], nl[1, n_n], nl[2, n_n] = pos[j, 0], pos[j, 1], pos[j, 2]
-                    nl[3, n_n] = mass[j]
-                    nl[4, n_n] = eps[j]
-                    nidx[n_n] = j
+                    push_near(nl, nidx, n_n, j, pos, mass, eps)
                     n_n += 1
             k = nxt[k]
         else:
