@@ -15,7 +15,7 @@ import jsonschema
 import pytest
 import yaml
 
-from isfaa.campaign.collect import read_csv
+from isfaa.campaign.collect import add_speed_vs_explicit, read_csv
 from isfaa.campaign.plan import load_campaign, plan_campaign
 from isfaa.campaign.schema import CampaignError, campaign_schema, check, parameter_schema
 from isfaa.cli.main import main
@@ -132,13 +132,34 @@ def test_shipped_campaigns_validate():
     assert len(default) == 2 * (1 + 5 * 2)
 
 
-@pytest.mark.parametrize("name, scenes", [("speed_accuracy", {"white_dwarf"}), ("wd_accretion", {"wd_accretion"})])
+@pytest.mark.parametrize("name, scenes", [("speed_accuracy", {"white_dwarf"}), ("wd_accretion", {"wd_accretion"}),
+                                         ("wd_speed", {"white_dwarf"})])
 def test_white_dwarf_campaigns_validate(name, scenes):
     missing = scenes - set(SCENES)
     if missing:
         pytest.skip(f"scene(s) {', '.join(sorted(missing))} not registered in this tree")
     runs = plan_campaign(load_campaign(ROOT / f"campaigns/{name}.yaml"))
     assert runs
+
+
+def test_speed_vs_explicit_pairs_each_run_with_its_groups_explicit_run():
+    # a group sweeping mdot over both integrators, and a second group of the same scene with
+    # another fixed n: each implicit run is set against the explicit run with its mdot and n
+    # (and nothing against a group without an explicit run)
+    from isfaa.campaign.plan import Run
+
+    def run(path, group, integrator, **over):
+        swept = {"integrator": integrator, **{k: v for k, v in over.items() if k == "mdot"}}
+        return Run(path, group, "wd_accretion", swept, {**over, **swept}, 100, 1, 100, 10)
+
+    runs = [run("e1", "a", "explicit", n=100, mdot=1.0), run("e2", "a", "explicit", n=100, mdot=2.0),
+            run("i1", "a", "implicit", n=100, mdot=1.0, courant_multiple=10.0),
+            run("i2", "a", "implicit", n=100, mdot=2.0, courant_multiple=10.0),
+            run("j1", "b", "implicit", n=200, mdot=1.0, courant_multiple=10.0)]
+    rows = [{"wall_time": w} for w in (100.0, 300.0, 20.0, 60.0, 5.0)]
+    add_speed_vs_explicit(runs, rows)
+    assert [r.get("speed_vs_explicit") for r in rows] == [1.0, 1.0, 5.0, 5.0, None]
+    assert [r.get("explicit_wall_time") for r in rows] == [100.0, 300.0, 100.0, 300.0, None]
 
 
 # -- the workflow -------------------------------------------------------------------

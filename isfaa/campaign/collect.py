@@ -3,8 +3,9 @@
 Columns: run (path), group, scene, the swept parameters, status, status_step,
 status_reason, then every summary attribute run.h5 holds (wall time, steps, mean Newton
 iterations, achieved dt/dt_Courant, errors against the analytic or reference solution,
-...), and from the time series: energy drift, and the initial and final values of the
-central density and temperature where the scene records them.  Numbers are copied from
+...), from the time series: energy drift, and the initial and final values of the
+central density and temperature where the scene records them; and the wall time against
+the group's explicit run (``add_speed_vs_explicit``).  Numbers are copied from
 run.h5 unchanged (floats written by repr, so they read back bit for bit).
 """
 from __future__ import annotations
@@ -48,7 +49,28 @@ def run_row(run: Run, run_dir: Path) -> dict[str, Any]:
 
 
 def collect(runs: Iterable[Run], results: Path) -> list[dict[str, Any]]:
-    return [run_row(run, Path(results) / run.path) for run in runs]
+    runs = list(runs)
+    rows = [run_row(run, Path(results) / run.path) for run in runs]
+    add_speed_vs_explicit(runs, rows)
+    return rows
+
+
+def add_speed_vs_explicit(runs: list[Run], rows: list[dict[str, Any]]) -> None:
+    """``explicit_wall_time`` and ``speed_vs_explicit`` = that / ``wall_time`` on every row with
+    an explicit reference: the explicit run of the same group that sets every parameter it
+    sets (other than the integrator) to the row's value (1 on the reference itself).  Wall
+    times are as the runs recorded them, so they include numba compiling on a cold cache
+    (~50 s in the first implicit step at N = 1e4) and whatever shared the cores."""
+    explicit = [(run, row) for run, row in zip(runs, rows) if run.swept.get("integrator") == "explicit"]
+    for run, row in zip(runs, rows):
+        for ref_run, ref_row in explicit:
+            if ref_run.group == run.group and all(run.overrides.get(k) == v for k, v in ref_run.overrides.items()
+                                                  if k != "integrator"):
+                ref_wall, wall = ref_row.get("wall_time"), row.get("wall_time")
+                if ref_wall and wall:
+                    row["explicit_wall_time"] = ref_wall
+                    row["speed_vs_explicit"] = ref_wall / wall
+                break
 
 
 def write_csv(rows: list[dict[str, Any]], path: Path, swept: list[str]) -> None:

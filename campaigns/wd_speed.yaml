@@ -1,0 +1,21 @@
+description: >-
+  Issue 4, items 1-2 at N = 1e4: the relaxed 1.2 Msun C/O white dwarf (Wendland C2, quiet
+  model relax_tol 5e-6) from rest for 15 s (~10 t_dyn), explicit against implicit
+  Newton-Krylov at K = 10, 45, 100 and 1000 with the settings of the recorded speed runs
+  (block SGS, newton_tol 1e-3, Eisenstat-Walker forcing).  One thread per run, so two runs
+  share the two cores as the recorded ones did; summary.csv holds each run's
+  speed_vs_explicit.  K = 1 (~3600 Newton-Krylov steps, hours) is left out.  About 35 min on
+  2 cores from a cold model cache (the relaxation, ~17 min, is cached for later runs).
+threads: 1
+resources: {mem_mb: 2000, mem_mb_per_particle: 0.3, runtime: 60, runtime_per_particle: 0.01}
+groups:
+  - scene: white_dwarf
+    fixed: {mass: 1.2, composition: "C12:0.5,O16:0.5", temperature: 1.0e+7, n: 10000,
+            kernel: wendland_c2, relax_tol: 5.0e-6, t_end: 15.0, snap_dt: 1.5}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        fixed: {solver: newton-krylov, preconditioner: block-sgs, krylov_maxiter: 200,
+                jacobian_reuse: step, newton_tol: 1.0e-3, krylov_forcing: eisenstat-walker,
+                regrowth_work_ratio: 1.0}
+        sweep: {courant_multiple: [10, 45, 100, 1000]}
