@@ -62,6 +62,55 @@ def test_1d_model_is_cached_on_disk_and_read_back_identically(tmp_path, monkeypa
     _star_spec.cache_clear()
 
 
+def test_model_lock_is_exclusive_and_released(tmp_path):
+    # flock on <model>.lock: while one builder holds it, another open of the same lock file
+    # cannot take it (the second campaign job would wait there); released at the block's end
+    import fcntl
+
+    from isfaa.stars.cache import model_lock
+
+    path = tmp_path / "white_dwarf_abc.h5"
+    with model_lock(path):
+        with open(tmp_path / "white_dwarf_abc.h5.lock") as other:
+            with pytest.raises(BlockingIOError):
+                fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    with open(tmp_path / "white_dwarf_abc.h5.lock") as other:
+        fcntl.flock(other, fcntl.LOCK_EX | fcntl.LOCK_NB)  # free now
+    assert not path.exists()  # the lock writes no model
+
+
+def test_two_concurrent_builds_of_one_model_relax_it_once(tmp_path, monkeypatch):
+    # two threads build the same (tiny, fake-relaxed) model at once: the lock makes the
+    # second wait for the first's cache entry instead of relaxing it again
+    import threading
+    import time
+
+    import isfaa.scenes.white_dwarf as wd
+    from isfaa.params import resolve
+    from isfaa.scenes import get_scene
+    from isfaa.stars.relax import RelaxResult
+
+    monkeypatch.setenv("ISFAA_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def slow_relax(physics, domain, particles, eta, iso, opt, log=None):
+        calls.append(1)
+        time.sleep(0.5)  # long enough for the other thread to reach the lock
+        return RelaxResult(particles, 3.0 * opt.t_dyn, 10, 1e-5, 1, True)
+
+    monkeypatch.setattr(wd, "relax_star", slow_relax)
+    scene = get_scene("white_dwarf")
+    values = resolve(scene.params, [{"n": 300}])
+    infos = []
+    threads = [threading.Thread(target=lambda: infos.append(scene.build(values).data["relax"])) for _ in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert len(calls) == 1
+    assert sorted(info["from_cache"] for info in infos) == [0.0, 1.0]
+
+
 def test_cold_gas_energy_obeys_first_law():
     # at T = 0, du/drho = P / rho^2; central differences with step 1e-4: truncation ~1e-8,
     # round-off of the closed form near the series switch (x ~ 0.1) ~1e-16 / (x^4 d) ~ 1e-8
@@ -289,5 +338,6 @@ def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys
     assert "relaxation broke down (negative internal energy at t = 10.8)" in err and "Traceback" not in err
     assert not out.exists()
     after = sorted(cache.rglob("*")) if cache.exists() else []
-    relaxed = lambda files: [f for f in files if "star1d" not in f.name]  # noqa: E731  (the 1D model may be new)
+    # the 1D model may be new, and so may the empty build lock of the model (cache.model_lock)
+    relaxed = lambda files: [f for f in files if "star1d" not in f.name and f.suffix != ".lock"]  # noqa: E731
     assert relaxed(after) == relaxed(before)

@@ -187,14 +187,19 @@ class WhiteDwarf(Scene):
                           data={"spec": spec, "relax": info, "pairing": pairing})
 
     def initial_particles(self, values, spec: StarSpec, physics, domain) -> tuple[ParticleSet, dict]:
+        if not values["relax"]:
+            return self.lattice_star(values, spec, physics, domain), {"relaxed": 0.0}
         key = {k: values[k] for k in MODEL_KEYS}
         path = cache.model_path(self.name_of_model, key)
-        cached = cache.load_model(path) if values["relax"] else None
-        if cached is not None:
-            return cached[0], {**cached[1], "from_cache": 1.0}
+        with cache.model_lock(path):  # jobs started together relax a model once; the others load it
+            cached = cache.load_model(path)
+            if cached is not None:
+                return cached[0], {**cached[1], "from_cache": 1.0}
+            return self.relaxed_star(values, spec, physics, domain, key, path)
+
+    def relaxed_star(self, values, spec: StarSpec, physics, domain, key: dict, path) -> tuple[ParticleSet, dict]:
+        """The lattice star relaxed to E_kin < relax_tol |E_grav|, saved to the cache at ``path``."""
         p = self.lattice_star(values, spec, physics, domain)
-        if not values["relax"]:
-            return p, {"relaxed": 0.0}
         iso = lambda rho: spec.eos.energy(rho, spec.temperature)  # noqa: E731
         opt = RelaxOptions(spec.t_dyn, values["relax_tol"], max_time=values["relax_max_time"],
                            courant=values["courant"], force_factor=values["force_factor"])

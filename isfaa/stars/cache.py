@@ -5,10 +5,13 @@ Location: ``$ISFAA_CACHE_DIR`` or ``$XDG_CACHE_HOME/isfaa/models`` (default
 ``~/.cache/isfaa/models``).  The key is the SHA-256 of the canonical JSON of the
 model-defining parameters plus ``MODEL_VERSION`` (bump it when the builder or the
 relaxation changes).  Files are written atomically, so a killed relaxation leaves no
-partial model behind.
+partial model behind, and ``model_lock`` lets one process at a time build a given model,
+so that campaign jobs started together relax it once (the others wait, then load it).
 """
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import hashlib
 import json
 import os
@@ -40,6 +43,20 @@ def model_key(params: dict[str, Any]) -> str:
 
 def model_path(kind: str, params: dict[str, Any]) -> Path:
     return cache_dir() / f"{kind}_{model_key(params)}.h5"
+
+
+@contextlib.contextmanager
+def model_lock(path: Path):
+    """Hold an exclusive lock on the model ``path`` (``flock`` on ``<path>.lock``, released
+    when the block ends or the process dies): check the cache and build the model inside
+    it, and a concurrent builder of the same model waits and then finds it cached."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 def save_model(path: Path, particles: ParticleSet, params: dict[str, Any], info: dict[str, float]) -> None:
