@@ -4,8 +4,9 @@ description: >-
   Newton-Krylov at K = 10, 45, 100 and 1000 with the settings of the recorded speed runs
   (block SGS, newton_tol 1e-3, Eisenstat-Walker forcing).  One thread per run, so two runs
   share the two cores as the recorded ones did; summary.csv holds each run's
-  speed_vs_explicit.  K = 1 (~3600 Newton-Krylov steps, hours) is left out.  About 35 min on
-  2 cores from a cold model cache (the relaxation, ~17 min, is cached for later runs).
+  speed_vs_explicit.  K = 1 (~3600 Newton-Krylov steps, hours) is left out.  About 17 min on
+  2 cores from a cached model (2026-12-19); a cold model cache adds the relaxation, ~17 min,
+  once (the first job relaxes, the others wait for it and load the model).
 threads: 1
 resources: {mem_mb: 2000, mem_mb_per_particle: 0.3, runtime: 60, runtime_per_particle: 0.01}
 groups:

@@ -79,6 +79,23 @@ def test_model_lock_is_exclusive_and_released(tmp_path):
     assert not path.exists()  # the lock writes no model
 
 
+def test_model_lock_runs_unlocked_where_the_file_system_has_no_locks(tmp_path, monkeypatch):
+    # flock failing (ENOLCK on a network file system without a lock service) must not fail
+    # the build: the block runs, without the lock
+    import errno
+
+    import isfaa.stars.cache as cache
+
+    def no_locks(fh, op):
+        raise OSError(errno.ENOLCK, "No locks available")
+
+    monkeypatch.setattr(cache.fcntl, "flock", no_locks)
+    ran = []
+    with cache.model_lock(tmp_path / "white_dwarf_abc.h5"):
+        ran.append(1)
+    assert ran == [1]
+
+
 def test_two_concurrent_builds_of_one_model_relax_it_once(tmp_path, monkeypatch):
     # two threads build the same (tiny, fake-relaxed) model at once: the lock makes the
     # second wait for the first's cache entry instead of relaxing it again

@@ -49,10 +49,16 @@ def model_path(kind: str, params: dict[str, Any]) -> Path:
 def model_lock(path: Path):
     """Hold an exclusive lock on the model ``path`` (``flock`` on ``<path>.lock``, released
     when the block ends or the process dies): check the cache and build the model inside
-    it, and a concurrent builder of the same model waits and then finds it cached."""
+    it, and a concurrent builder of the same model waits and then finds it cached.  On a
+    file system without locks (``flock`` fails) the block runs unlocked: concurrent builders
+    then each build the model, as without this lock (the writes are atomic)."""
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path.with_name(path.name + ".lock"), "a") as fh:
-        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX)
+        except OSError:  # e.g. ENOLCK on a network file system without a lock service
+            yield
+            return
         try:
             yield
         finally:
