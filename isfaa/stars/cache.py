@@ -53,16 +53,10 @@ def model_lock(path: Path):
     file system without locks (``flock`` fails) the block runs unlocked: concurrent builders
     then each build the model, as without this lock (the writes are atomic)."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(path.name + ".lock"), "a") as fh:
-        try:
+    with open(path.with_name(path.name + ".lock"), "a") as fh:  # closing it releases the lock
+        with contextlib.suppress(OSError):  # e.g. ENOLCK on a network file system without locks
             fcntl.flock(fh, fcntl.LOCK_EX)
-        except OSError:  # e.g. ENOLCK on a network file system without a lock service
-            yield
-            return
-        try:
-            yield
-        finally:
-            fcntl.flock(fh, fcntl.LOCK_UN)
+        yield
 
 
 def save_model(path: Path, particles: ParticleSet, params: dict[str, Any], info: dict[str, float]) -> None:
