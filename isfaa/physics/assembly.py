@@ -14,6 +14,7 @@ from ..kernels.kernel import Kernel
 from ..particles.particle_set import ParticleSet
 from ..timing import Timers
 from .eos.base import EOS, EOSState
+from .jacobian import add_omega_chain_rule
 from .pairs import gradient_factors, omega_derivatives
 
 
@@ -49,6 +50,8 @@ class RateContext:
     kernel: Kernel
     h_from_rho: bool = False  # h = eta (m/rho)^(1/d) follows the evolved density (Jacobian chain rule)
     omega_derivs: tuple | None = None  # (dOmega/drho, dOmega/dr per pair) while a Jacobian is assembled
+    omega_coef: np.ndarray | None = None  # d rate_i / d Omega_i (n, nvar), the terms' sum, then
+    #                                       (``add_omega_chain_rule``) times the derivatives above
     record_switch: bool = True  # rates carry div v, curl v for a viscosity switch (see ``evaluate``)
     gravity_plan: object | None = None  # a tree walk frozen over an implicit step (``TreeGravity.freeze``)
     gravity_acc: np.ndarray | None = None  # gravity's pull at this state, once evaluated (its Jacobian reads it)
@@ -126,17 +129,24 @@ class Physics:
 
     def add_jacobian(self, ctx: RateContext, jac, dxdv: float, timers: Timers) -> None:
         """Add every enabled term's d f/d y blocks (``dxdv`` = d r/d v over the step).
-        With grad-h on, the terms also get the derivatives of their own Omega_i
-        (``pairs.omega_derivatives``; the dependence of a_i on Omega_j through the
+        With grad-h on, the terms also add their d rate_i / d Omega_i to ``ctx.omega_coef``,
+        which is then chained once with Omega_i's own derivatives (``pairs.omega_derivatives``,
+        ``jacobian.add_omega_chain_rule``; the dependence of a_i on Omega_j through the
         positions of j's other neighbours lies outside the first-ring pattern and is left out)."""
+        ctx.omega_derivs = ctx.omega_coef = None
         if self.grad_h and ctx.omega is not None:
             p, k = ctx.particles, self.kernel
             with timers.section("jacobian_omega"):
                 ctx.omega_derivs = omega_derivatives(p.pos, p.mass, p.rho, p.h, ctx.omega, ctx.offsets,
                                                      ctx.indices, ctx.periods, k.kind, k.sigma, ctx.h_from_rho)
+                ctx.omega_coef = np.zeros((p.n, jac.nvar))
         for term in self.pair_terms + ((self.gravity,) if self.gravity is not None else ()):
             with timers.section(f"jacobian_{term.name}"):
                 term.add_jacobian(ctx, jac, dxdv)
+        if ctx.omega_derivs is not None:
+            with timers.section("jacobian_omega"):
+                add_omega_chain_rule(ctx.omega_coef, *ctx.omega_derivs, ctx.offsets, dxdv, jac.blocks,
+                                     jac.diag_slot, jac.pair_slot)
 
     def evaluate(self, p: ParticleSet, neighbours, timers: Timers, t_guess=None,
                  record_switch: bool = True, gravity_plan=None) -> tuple[Rates, RateContext]:

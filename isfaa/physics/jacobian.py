@@ -251,14 +251,16 @@ def add_omega_chain_rule(coef, dom_drho, dom_dr, offsets, dxdv, blocks, diag_slo
     ir = dim + 1
     for i in nb.prange(n):
         di = diag_slot[i]
-        for k in range(nvar):
-            c = coef[i, k]
-            if c == 0.0:
-                continue
-            blocks[di, k, ir] += c * dom_drho[i]
-            for e in range(offsets[i], offsets[i + 1]):
-                sj = pair_slot[e]
-                for b in range(dim):
-                    t = c * dom_dr[e, b] * dxdv
+        own = np.zeros((nvar, dim))  # the velocity columns of i's own block, summed in registers
+        for e in range(offsets[i], offsets[i + 1]):
+            sj = pair_slot[e]
+            for b in range(dim):
+                d = dom_dr[e, b] * dxdv
+                for k in range(nvar):
+                    t = coef[i, k] * d
                     blocks[sj, k, b] += t
-                    blocks[di, k, b] -= t
+                    own[k, b] -= t
+        for k in range(nvar):
+            blocks[di, k, ir] += coef[i, k] * dom_drho[i]
+            for b in range(dim):
+                blocks[di, k, b] += own[k, b]

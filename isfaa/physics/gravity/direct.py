@@ -16,7 +16,7 @@ from ...kernels.kernel import Kernel
 from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
-from .tidal import add_spherical_far_field, direct_tidal, neighbour_accelerations, neighbour_tidal
+from .tidal import add_spherical_far_field, direct_tidal
 
 
 @nb.njit(cache=True, parallel=True)
@@ -51,18 +51,23 @@ def direct_sum(pos, mass, eps, periods, g_const, force_tab, pot_tab, pot_slope, 
 
 @nb.njit(cache=True, parallel=True)
 def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_const, force_tab, q_max,
-                        dxdv, blocks, diag_slot, pair_slot):
+                        dxdv, blocks, diag_slot, pair_slot, tidal_near, acc_near):
     """d a_i / d(v, rho) for the pairs of the neighbour list: a_i = -G sum_j m_j Phi(r, e_ij) r_ij,
     e_ij = (e_i + e_j)/2, gives d a_i/d r_ij = -G m_j [Phi I + Phi_r r_ij r_ij^T / r] and, inside
     the softening (q = r/e_ij < q_max), d a_i/d rho_k = -G m_j Phi_e (deps_drho_k / 2) r_ij for
     k = i, j, with Phi_e = dPhi/de = -(d Phi + r Phi_r)/e (Phi = F(q)/e^d up to a constant).
     ``deps_drho``: d e_k/d rho_k per particle (-h/(d rho) for adaptive softening e = h(rho),
-    0 for a fixed length)."""
+    0 for a fixed length).  Also sets the list's share of each particle's tidal tensor,
+    ``tidal_near``[i] = -G sum_j m_j [Phi I + Phi_r r_ij r_ij^T / r], and of its pull,
+    ``acc_near``[i] (what ``add_spherical_far_field`` subtracts), from the same pair sums.
+    Particle i's own block is summed in registers and stored once."""
     n, dim = pos.shape
     ir = dim + 1
     for i in nb.prange(n):
         dx = np.empty(dim)
-        di = diag_slot[i]
+        tid = np.zeros((dim, dim))  # sum_j m_j [Phi I + Phi_r / r dx dx^T]
+        pull = np.zeros(dim)        # sum_j m_j Phi dx
+        own_rho = np.zeros(dim)     # d a_i / d rho_i, without G
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             r2 = separation(pos, i, j, periods, dx)
@@ -70,20 +75,29 @@ def near_field_jacobian(pos, mass, eps, deps_drho, offsets, indices, periods, g_
             ep = 0.5 * (eps[i] + eps[j])
             q = r / ep
             phi, phi_r = pair_force_derivatives(r, r2, ep, dim, force_tab, q_max)
-            c = g_const * mass[j] * dxdv
+            m = mass[j]
+            c = g_const * m * dxdv
             cr = phi_r / r if r > 0 else 0.0
             sj = pair_slot[e]
             for a in range(dim):
+                pull[a] += m * phi * dx[a]
                 for b in range(dim):
-                    d = c * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
-                    blocks[di, a, b] -= d
-                    blocks[sj, a, b] += d
+                    t = (phi if a == b else 0.0) + cr * dx[a] * dx[b]
+                    tid[a, b] += m * t
+                    blocks[sj, a, b] += c * t
             if q < q_max:
                 phi_e = -(dim * phi + r * phi_r) / ep
-                ce = -0.5 * g_const * mass[j] * phi_e
+                ce = -0.5 * g_const * m * phi_e
                 for a in range(dim):
-                    blocks[di, a, ir] += ce * deps_drho[i] * dx[a]
+                    own_rho[a] += ce * dx[a]
                     blocks[sj, a, ir] += ce * deps_drho[j] * dx[a]
+        di = diag_slot[i]
+        for a in range(dim):
+            acc_near[i, a] = -g_const * pull[a]
+            blocks[di, a, ir] += own_rho[a] * deps_drho[i]
+            for b in range(dim):
+                tidal_near[i, a, b] = -g_const * tid[a, b]
+                blocks[di, a, b] -= g_const * dxdv * tid[a, b]
 
 
 JACOBIANS = ("near", "spherical")  # gravity blocks of the Newton matrix (SoftenedGravity.add_jacobian)
@@ -151,19 +165,17 @@ class SoftenedGravity(ABC):
             deps_drho = -p.h / (p.dim * p.rho)
         else:
             deps_drho = np.zeros(p.n)
+        tidal_near, acc_near = np.empty((p.n, p.dim, p.dim)), np.empty((p.n, p.dim))
         near_field_jacobian(p.pos, p.mass, eps, deps_drho, ctx.offsets, ctx.indices,
                             ctx.periods, self.g_const, tab.force, tab.q_max, dxdv, jac.blocks,
-                            jac.diag_slot, jac.pair_slot)
+                            jac.diag_slot, jac.pair_slot, tidal_near, acc_near)
         if self.jacobian == "spherical":
             if np.any(np.asarray(ctx.periods) != 0.0):
                 raise ValueError("gravity_jacobian 'spherical' needs open boundaries (a star), not periodic axes")
-            near = (ctx.particles.pos, p.mass, eps, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
-                    tab.force, tab.q_max)
-            tidal_far = self.tidal_tensors(ctx, eps) - neighbour_tidal(*near)
+            tidal_far = self.tidal_tensors(ctx, eps) - tidal_near
             pull = ctx.gravity_acc if getattr(ctx, "gravity_acc", None) is not None else self._pull(ctx, eps)[0]
-            acc_far = pull - neighbour_accelerations(*near)
             centre = np.average(p.pos, axis=0, weights=p.mass)
-            add_spherical_far_field(p.pos, centre, tidal_far, acc_far, dxdv, jac.blocks, jac.diag_slot)
+            add_spherical_far_field(p.pos, centre, tidal_far, pull - acc_near, dxdv, jac.blocks, jac.diag_slot)
 
 
 @dataclass(frozen=True)

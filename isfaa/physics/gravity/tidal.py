@@ -20,9 +20,10 @@ through the far field held still.  T_i^far and a_i^far are the tidal tensor and 
 everything outside i's list:
     T_i = -G sum_j m_j [Phi I + (Phi_r / r) r_ij r_ij^T]   (Phi = 1/r^3 for point masses)
 by the step's frozen tree walk (``tree_plan``: monopoles of accepted nodes, the softened pair
-law for opened leaves) or direct summation, less the neighbour pairs.  On those rotation
-modes the Rayleigh quotients become -0.53 /s (the tidal tensor alone, without the spherical
-tangential part, gives 2.66 /s: most of the far pull comes from mass the tensor cancels).
+law for opened leaves) or direct summation, less the neighbour pairs (their sums come from
+``direct.near_field_jacobian``).  On those rotation modes the Rayleigh quotients become
+-0.53 /s (the tidal tensor alone, without the spherical tangential part, gives 2.66 /s: most
+of the far pull comes from mass the tensor cancels).
 It is a Newton-matrix approximation only: the residual, and so the solution, is unchanged.
 """
 from __future__ import annotations
@@ -45,21 +46,6 @@ def _add_pair_tidal(out, i, dx, r2, m, ep, dim, force_tab, q_max):
     for a in range(dim):
         for b in range(dim):
             out[i, a, b] -= m * ((phi if a == b else 0.0) + cr * dx[a] * dx[b])
-
-
-@nb.njit(cache=True, parallel=True)
-def neighbour_tidal(pos, mass, eps, offsets, indices, periods, g_const, force_tab, q_max):
-    """T_i over the pairs of the neighbour list (what the near-field Jacobian holds)."""
-    n, dim = pos.shape
-    out = np.zeros((n, dim, dim))
-    for i in nb.prange(n):
-        dx = np.empty(dim)
-        for e in range(offsets[i], offsets[i + 1]):
-            j = indices[e]
-            r2 = separation(pos, i, j, periods, dx)
-            if r2 > 0.0:
-                _add_pair_tidal(out, i, dx, r2, mass[j], 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
-    return out * g_const
 
 
 @nb.njit(cache=True, parallel=True)
@@ -162,23 +148,6 @@ def _tidal_group(g0, g1, pos, eps, order, g_const, force_tab, q_max, ml, n_m, nl
         out[i, 1, 1] = g_const * tyy
         out[i, 1, 2] = out[i, 2, 1] = g_const * tyz
         out[i, 2, 2] = g_const * tzz
-
-
-@nb.njit(cache=True, parallel=True)
-def neighbour_accelerations(pos, mass, eps, offsets, indices, periods, g_const, force_tab, q_max):
-    """a_i over the pairs of the neighbour list (the near field's share of the pull)."""
-    n, dim = pos.shape
-    out = np.zeros((n, dim))
-    for i in nb.prange(n):
-        dx = np.empty(dim)
-        for e in range(offsets[i], offsets[i + 1]):
-            j = indices[e]
-            r2 = separation(pos, i, j, periods, dx)
-            if r2 > 0.0:
-                phi, _ = pair_force_derivatives(np.sqrt(r2), r2, 0.5 * (eps[i] + eps[j]), dim, force_tab, q_max)
-                for a in range(dim):
-                    out[i, a] -= mass[j] * phi * dx[a]
-    return out * g_const
 
 
 @nb.njit(cache=True, parallel=True)

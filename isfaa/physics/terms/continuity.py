@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
+from ..jacobian import kernel_gradient_derivs
 from ...neighbours.geometry import separation
 
 
@@ -52,10 +52,7 @@ class Continuity:
         if ctx.omega_derivs is not None:  # drho_i/dt = S_i / Omega_i: d/dOmega_i = -(drho_i/dt) / Omega_i
             drho = np.zeros(p.n)
             continuity_rate(p.pos, p.vel, p.mass, ctx.grad_own, ctx.omega, ctx.offsets, ctx.indices, ctx.periods, drho)
-            coef = np.zeros((p.n, jac.nvar))
-            coef[:, p.dim + 1] = -drho / ctx.omega
-            add_omega_chain_rule(coef, *ctx.omega_derivs, ctx.offsets, dxdv, jac.blocks, jac.diag_slot,
-                                 jac.pair_slot)
+            ctx.omega_coef[:, p.dim + 1] -= drho / ctx.omega  # chained in Physics.add_jacobian
 
 
 @nb.njit(cache=True, parallel=True)
@@ -67,9 +64,9 @@ def continuity_jacobian(pos, vel, mass, rho, h, omega, offsets, indices, periods
     ir = dim + 1
     for i in nb.prange(n):
         dx = np.empty(dim)
+        own = np.zeros(dim + 2)  # row rho of particle i's own block, summed in registers
         inv_om = 1.0 / omega[i]
         dh = -h[i] / (dim * rho[i])
-        di = diag_slot[i]
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             r = np.sqrt(separation(pos, i, j, periods, dx))
@@ -82,7 +79,10 @@ def continuity_jacobian(pos, vel, mass, rho, h, omega, offsets, indices, periods
             mj = mass[j] * inv_om
             sj = pair_slot[e]
             for b in range(dim):
-                d = dx[b] * g + dxdv * ((vel[i, b] - vel[j, b]) * g + (w * g_r * dx[b] / r if r > 0 else 0.0))
-                blocks[di, ir, b] += mj * d
-                blocks[sj, ir, b] -= mj * d
-            blocks[di, ir, ir] += mj * w * g_h * dh
+                d = mj * (dx[b] * g + dxdv * ((vel[i, b] - vel[j, b]) * g + (w * g_r * dx[b] / r if r > 0 else 0.0)))
+                own[b] += d
+                blocks[sj, ir, b] -= d
+            own[ir] += mj * w * g_h * dh
+        di = diag_slot[i]
+        for b in range(dim + 2):
+            blocks[di, ir, b] += own[b]

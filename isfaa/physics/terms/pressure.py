@@ -15,7 +15,7 @@ import numba as nb
 import numpy as np
 
 from ...kernels.shapes import shape_df_over_q, shape_dg
-from ..jacobian import add_omega_chain_rule, kernel_gradient_derivs
+from ..jacobian import kernel_gradient_derivs
 from ...neighbours.geometry import separation
 
 
@@ -59,20 +59,17 @@ class PressureForce:
         pressure_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, s.pressure, s.dp_drho, s.dp_du,
                           ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
                           jac.blocks, jac.diag_slot, jac.pair_slot)
-        if ctx.omega_derivs is not None:
-            coef = np.zeros((p.n, jac.nvar))
+        if ctx.omega_derivs is not None:  # its d/dOmega_i goes to ctx.omega_coef (Physics.add_jacobian)
             pressure_omega_terms(p.pos, p.vel, p.mass, p.rho, p.h, s.pressure, ctx.omega, ctx.grad_own, ctx.grad_nbr,
                                  ctx.omega_derivs[0], ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
-                                 coef, jac.blocks, jac.diag_slot, jac.pair_slot)
-            add_omega_chain_rule(coef, *ctx.omega_derivs, ctx.offsets, dxdv, jac.blocks, jac.diag_slot,
-                                 jac.pair_slot)
+                                 ctx.omega_coef, jac.blocks, jac.diag_slot, jac.pair_slot)
 
 
 @nb.njit(cache=True, parallel=True)
 def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad_nbr, dom_drho, offsets, indices,
                          periods, kind, sigma, dxdv, coef, blocks, diag_slot, pair_slot):
     """The grad-h factors' part of the pressure Jacobian.  With A = P/(Omega rho^2):
-    coef[i] = d(dv_i/dt, du_i/dt)/dOmega_i = -(own-side acceleration, heating)/Omega_i (for
+    coef[i] += d(dv_i/dt, du_i/dt)/dOmega_i = -(own-side acceleration, heating)/Omega_i (for
     ``add_omega_chain_rule``); and, added here to blocks (i, i) and (i, j), a_i's dependence
     on Omega_j, R_ij = d(dv_i/dt)/dOmega_j = m_j A_j/Omega_j G_j r_ij, through rho_j and
     through the pair's own share of Omega_j, dOmega_j/dr_i = -dOmega_j/dr_j|pair
@@ -85,7 +82,7 @@ def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad
         a_own = np.zeros(dim)
         work = 0.0
         ai = pressure[i] / (omega[i] * rho[i] * rho[i])
-        di = diag_slot[i]
+        own = np.zeros((dim, dim))  # the velocity columns of particle i's own block, summed in registers
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             r = np.sqrt(separation(pos, i, j, periods, dx))
@@ -104,12 +101,15 @@ def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad
                 blocks[sj, a, ir] += rij * dom_drho[j] * dx[a]
                 for b in range(dim):
                     t = rij * dx[a] * kj * dx[b] * dxdv
-                    blocks[di, a, b] += t
+                    own[a, b] += t
                     blocks[sj, a, b] -= t
             work += mass[j] * grad_own[e] * w
+        di = diag_slot[i]
         for a in range(dim):
-            coef[i, a] = -a_own[a] / omega[i]
-        coef[i, dim] = -ai * work / omega[i]
+            for b in range(dim):
+                blocks[di, a, b] += own[a, b]
+            coef[i, a] -= a_own[a] / omega[i]
+        coef[i, dim] -= ai * work / omega[i]
 
 
 @nb.njit(cache=True, parallel=True)
@@ -125,7 +125,7 @@ def pressure_jacobian(pos, vel, mass, rho, h, omega, pressure, dp_drho, dp_du, o
     ir = dim + 1
     for i in nb.prange(n):
         dx = np.empty(dim)
-        di = diag_slot[i]
+        own = np.zeros((dim + 1, dim + 2))  # rows v, u of particle i's own block, summed in registers
         a_i = pressure[i] / (omega[i] * rho[i] ** 2)
         da_i_rho = dp_drho[i] / (omega[i] * rho[i] ** 2) - 2.0 * a_i / rho[i]
         da_i_u = dp_du[i] / (omega[i] * rho[i] ** 2)
@@ -154,17 +154,21 @@ def pressure_jacobian(pos, vel, mass, rho, h, omega, pressure, dp_drho, dp_du, o
             s_h += m * w * gh_i
             for a in range(dim):
                 for b in range(dim):
-                    d = c * (1.0 if a == b else 0.0) + c_r_over_r * dx[a] * dx[b]
-                    blocks[di, a, b] -= m * d * dxdv
-                    blocks[sj, a, b] += m * d * dxdv
-                blocks[di, a, ir] -= m * (da_i_rho * g_i + a_i * gh_i * dh_i) * dx[a]
-                blocks[di, a, iu] -= m * da_i_u * g_i * dx[a]
+                    d = m * dxdv * (c * (1.0 if a == b else 0.0) + c_r_over_r * dx[a] * dx[b])
+                    own[a, b] -= d
+                    blocks[sj, a, b] += d
+                own[a, ir] -= m * (da_i_rho * g_i + a_i * gh_i * dh_i) * dx[a]
+                own[a, iu] -= m * da_i_u * g_i * dx[a]
                 blocks[sj, a, ir] -= m * (da_j_rho * g_j + a_j * gh_j * dh_j) * dx[a]
                 blocks[sj, a, iu] -= m * da_j_u * g_j * dx[a]
             for b in range(dim):
                 v_b = vel[i, b] - vel[j, b]
-                d = dx[b] * g_i + dxdv * (v_b * g_i + (w * gr_i * dx[b] / r if r > 0 else 0.0))
-                blocks[di, iu, b] += a_i * m * d
-                blocks[sj, iu, b] -= a_i * m * d
-        blocks[di, iu, ir] += da_i_rho * s_sum + a_i * s_h * dh_i
-        blocks[di, iu, iu] += da_i_u * s_sum
+                d = a_i * m * (dx[b] * g_i + dxdv * (v_b * g_i + (w * gr_i * dx[b] / r if r > 0 else 0.0)))
+                own[iu, b] += d
+                blocks[sj, iu, b] -= d
+        own[iu, ir] += da_i_rho * s_sum + a_i * s_h * dh_i
+        own[iu, iu] += da_i_u * s_sum
+        di = diag_slot[i]
+        for a in range(dim + 1):
+            for b in range(dim + 2):
+                blocks[di, a, b] += own[a, b]
