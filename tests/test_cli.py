@@ -189,3 +189,31 @@ def test_unrelaxed_star_is_an_error_nothing_written(tmp_path, capsys, monkeypatc
     assert code == 1
     assert "relax_tol" in err and "1e-06" in err and "3.2e-06" in err
     assert _listing(out) is None and relaxed_models() == before
+
+
+def test_gravity_snapshots_carry_potential_and_acceleration_of_their_state(tmp_path):
+    """GADGET-2's optional Potential and Acceleration blocks, as the integrator evaluated them.
+    An implicit step's rates are those of its solution, so re-evaluated from the snapshot's
+    own positions, masses and smoothing lengths they agree to round-off (the free fall has
+    gravity as its only force, by direct summation; 2D line masses, so the third column is
+    zero); 1/2 sum m Potential is the time series' e_pot at that time.  (The explicit KDK
+    evaluates them before its last half-kick of the density, so with h = h(rho) they differ
+    from a re-evaluation at the stored h by ~5e-5 here.)"""
+    from isfaa.run.runfile import read_run
+    from isfaa.scenes.registry import get_scene
+    out = tmp_path / "ff"
+    assert main(["run", "freefall", "--set", "n=200", "--set", "t_end=0.05", "--set", "snap_dt=0.05",
+                 "--set", "integrator=implicit", "--out", str(out), "--quiet"]) == 0
+    snap = read_snapshot(out / "snapshots/snap_0001.hdf5")
+    p, acc, phi = snap.particles, snap.extra["Acceleration"], snap.extra["Potential"]
+    assert acc.shape == (p.n, 3) and phi.shape == (p.n,) and np.all(acc[:, 2] == 0.0)
+    rec = read_run(out)
+    gravity = get_scene("freefall").build(rec.parameters).physics.gravity
+    ref_acc, ref_phi = gravity.accelerations(p.pos, p.mass, gravity.softening_lengths(p), np.zeros(2))
+    scale = np.max(np.linalg.norm(ref_acc, axis=1))
+    assert np.max(np.abs(acc[:, :2] - ref_acc)) <= 1e-12 * scale
+    assert np.max(np.abs(phi - ref_phi)) <= 1e-12 * np.max(np.abs(ref_phi))
+    assert rec.series["t"][-1] == pytest.approx(snap.time, rel=1e-12)
+    assert 0.5 * np.sum(p.mass * phi) == pytest.approx(rec.series["e_pot"][-1], rel=1e-12)
+    with h5py.File(out / "snapshots/snap_0001.hdf5") as f:
+        assert f["PartType0/Potential"].attrs["cgs_units"] == "erg/g"

@@ -31,6 +31,7 @@ _EXTRA_UNITS = MappingProxyType({
     "Pressure": ((1, -1, -2), "dyn/cm^2"),
     "SoundSpeed": ((0, 1, -1), "cm/s"),
     "Acceleration": ((0, 1, -2), "cm/s^2"),
+    "Potential": ((0, 2, -2), "erg/g"),
     "VelocityDivergence": ((0, 0, -1), "1/s"),
 })
 _FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K",
@@ -40,6 +41,7 @@ _FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": 
 _FIELD_DATASETS = (("pos", "Coordinates"), ("vel", "Velocities"), ("mass", "Masses"),
                    ("rho", "Density"), ("u", "InternalEnergy"), ("h", "SmoothingLength"))
 _RESERVED = frozenset(_STANDARD_UNITS) | {"ParticleIDs"}
+_VECTOR_EXTRAS = frozenset({"Acceleration"})  # stored with 3 columns in any dimension, as Coordinates
 _HEADER_REQUIRED = ("NumPart_ThisFile", "NumPart_Total_HighWord", "Time", "Dimension",
                     "Periodic", "DomainLo", "DomainHi")
 
@@ -175,7 +177,8 @@ def write_snapshot(path, particles: ParticleSet, domain: Domain, time: float, *,
             _write_dataset(gas, name, _pad3(data) if data.ndim == 2 else data, units)
         _write_dataset(gas, "ParticleIDs", particles.ids.astype(np.uint64), units)
         for name, arr in extra.items():
-            _write_dataset(gas, name, np.asarray(arr), units)
+            arr = np.asarray(arr)
+            _write_dataset(gas, name, _pad3(arr) if name in _VECTOR_EXTRAS else arr, units)
 
 
 def _require(path: Path, container, keys, what: str) -> None:

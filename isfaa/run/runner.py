@@ -217,6 +217,9 @@ def _snapshot(job, setup, state, rec: RunRecord, index: int) -> None:
         extra["Pressure"] = state.eos_state.pressure
         if state.eos_state.temperature is not None:
             extra["Temperature"] = state.eos_state.temperature
+    if setup.physics.gravity is not None and state.rates is not None:
+        extra["Potential"] = state.rates.potential  # GADGET-2's optional blocks; E_pot = 1/2 sum m Potential
+        extra["Acceleration"] = state.rates.acc     # every term's, as the integrator evaluated it at this state
     if state.particles.alpha is not None:
         extra["ViscosityAlpha"] = state.particles.alpha
         extra["VelocityDivergence"] = state.particles.div_v
