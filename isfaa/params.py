@@ -99,6 +99,8 @@ COMMON = {
     "jacobian_reuse": Param("iteration", str, "", "refactorise every Newton iteration; or keep the "
                             "factorisation within a step / across steps (modified Newton)",
                             choices=("iteration", "step", "steps")),
+    "jacobian_max_age": Param(0, int, "steps", "jacobian_reuse=steps: most steps one factorisation serves "
+                              "(0: until the particles are re-sorted or dt changes 2x)", minimum=0),
     "newton_tol": Param(1e-7, float, "", "Newton tolerance on the scaled residual (max norm)", positive=True),
     "newton_predictor": Param(True, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),

@@ -126,6 +126,27 @@ def test_modified_newton_is_only_linear_and_reuses_the_factorisation():
     assert np.max(r[1:] / r[:-1] ** 2) > 10.0
 
 
+@pytest.mark.parametrize("max_age, expected", [(0, 1), (1, 6), (2, 3), (4, 2)])
+def test_jacobian_max_age_bounds_how_many_steps_one_factorisation_serves(max_age, expected):
+    # jacobian_reuse="steps" with a refresh that never triggers (reuse_ratio = 1 and a tolerance
+    # modified Newton meets): 6 steps of one dt, no re-sort, so the factorisation's age is the
+    # only reason to refactorise: ceil(6 / max_age) factorisations, one for max_age = 0.
+    opts = NewtonOptions(tol=1e-6, max_iter=12, reuse="steps", reuse_ratio=1.0, predictor=False,
+                         max_age=max_age)
+    integ, state = _wave_integrator(0.5, opts)
+    integ.sort_every = 0
+    results = _spy_newton(integ)
+    for _ in range(6):
+        integ.step(state, 0.05)
+    assert len(results) == 6 and all(r.converged for r in results)
+    assert integ.solver.factorizations == expected
+
+
+def test_negative_jacobian_max_age_is_refused():
+    with pytest.raises(ValueError, match="jacobian_max_age"):
+        NewtonOptions(reuse="steps", max_age=-1)
+
+
 def test_outrun_neighbour_list_restarts_newton_from_the_solution():
     # A skin of 1e-9 search radii: every step outruns its frozen list (the wave moves particles
     # by ~2e-3 of the spacing), so the list is rebuilt around the converged state and Newton

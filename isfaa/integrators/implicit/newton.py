@@ -92,11 +92,15 @@ class NewtonOptions:
     min_iter: int = 0          # iterations taken even when the start already meets tol
     krylov_side: str = "left"  # GMRES preconditioned on the "left" (stops on |M^-1 (F + J dy)|) or the
                                # "right" (stops on the true |F + J dy|, the inexact-Newton condition)
+    max_age: int = 0           # reuse="steps": most steps one factorisation serves (0: until the particles
+                               # are re-sorted or dt changes 2x; ImplicitTheta._reusable_factor)
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_iter <= self.max_iter:
             raise ValueError(f"parameter 'newton_min_iter' must be in [0, newton_max_iter = {self.max_iter}], "
                              f"got {self.min_iter}")
+        if self.max_age < 0:
+            raise ValueError(f"parameter 'jacobian_max_age' must be >= 0 (0: no limit), got {self.max_age}")
         if self.krylov_side not in KRYLOV_SIDES:
             raise ValueError(f"parameter 'krylov_side' must be one of {', '.join(KRYLOV_SIDES)}, "
                              f"got '{self.krylov_side}'")

@@ -76,7 +76,8 @@ class ImplicitTheta:
         self._jac: BlockJacobian | None = None
         self._ceiling = self._new_ceiling()
         self._steps_since_sort = 0
-        self._factor_key = None  # (particle order version, dt) of the solver's current factorisation
+        self._factor_key = None  # (particle order version, dt, step) of the solver's current factorisation
+        self._steps_begun = 0    # steps begun, rejected attempts not counted (the factorisation's age)
         self._order_version = 0
         self._rebuilds_in_step = 0
         self.builds = 0
@@ -142,6 +143,7 @@ class ImplicitTheta:
 
     # -- one step ---------------------------------------------------------------
     def step(self, state: SimState, dt_limit: float) -> StepRecord:
+        self._steps_begun += 1
         self._maybe_sort(state)
         dt_courant, dt_cfl, dt_force = self.courant_dt(state)
         target = self.courant_multiple * dt_courant
@@ -220,7 +222,7 @@ class ImplicitTheta:
                                   start.ravel(), scale.ravel(), self.solver, self.newton,
                                   factored=self._reusable_factor(jac, dt))
             if self.solver.factorizations != factorizations:
-                self._factor_key = (self._order_version, dt)
+                self._factor_key = (self._order_version, dt, self._steps_begun)
             result.iterations += spent[0]
             result.linear_iterations += spent[1]
             if not result.converged:
@@ -245,11 +247,13 @@ class ImplicitTheta:
     def _reusable_factor(self, jac: BlockJacobian, dt: float) -> bool:
         """Across steps ("steps" reuse): an older factorisation stays a usable approximate
         inverse (modified Newton; GMRES preconditioner) even after the pair list, and so the
-        pattern, changed, as long as the particle order is the same and dt is within 2x."""
+        pattern, changed, as long as the particle order is the same, dt is within 2x and, with
+        ``max_age`` > 0, it was made fewer than ``max_age`` steps ago."""
         if self.newton.reuse != "steps" or self._factor_key is None:
             return False
-        order_version, old_dt = self._factor_key
-        return order_version == self._order_version and 0.5 <= dt / old_dt <= 2.0
+        order_version, old_dt, made = self._factor_key
+        young = self.newton.max_age == 0 or self._steps_begun - made < self.newton.max_age
+        return order_version == self._order_version and 0.5 <= dt / old_dt <= 2.0 and young
 
     def _trial(self, p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, theta_dt: float) -> ParticleSet:
         dim = p0.dim
