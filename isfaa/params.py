@@ -134,6 +134,9 @@ COMMON = {
     "alpha_min": Param(0.0, float, "", "smallest alpha under the alpha switch", minimum=0.0),
     "grad_h": Param(True, bool, "", "grad-h (Omega) correction terms (Springel & Hernquist 2002)"),
     "skin": Param(0.1, float, "", "neighbour-list skin as a fraction of the search radius", minimum=0.0),
+    "skin_safety": Param(0.0, float, "", "implicit: the next step's list skin is this multiple of the last step's "
+                         "motion about its list's centre (max |dr|/h + h growth), within [0.1, 1] x skin "
+                         "(0: skin fixed)", minimum=0.0),
     "sort_every": Param(20, int, "steps", "Morton re-sort interval (0 = only at start)", minimum=0),
     "max_steps": Param(1_000_000, int, "", "abort the run after this many steps", positive=True),
     "seed": Param(0, int, "", "random seed (lattice perturbations etc.)", minimum=0),

@@ -172,6 +172,36 @@ def test_outrun_neighbour_list_restarts_newton_from_the_solution():
     np.testing.assert_allclose(tight.particles.vel, wide.particles.vel, atol=1e-8)
 
 
+def test_adaptive_skin_follows_the_motion_and_changes_no_solution():
+    # skin_safety = 2: a list built after the first one has 2x the last step's motion about
+    # its list's centre as its skin (within [0.01, 0.1]); a list is kept while half that skin
+    # is left and its own skin is at most twice it.  The wave (predictor off) moves particles
+    # ~0.018 h per 0.2 step, so the first list (0.1) gives way to lists of skin ~0.036.  Every step stays inside its list (motion <= skin, on the
+    # recorded columns) and the end state is the fixed-skin one to the Newton tolerance
+    # (1e-10 on velocities scaled by c_s = 1; atol 1e-8 as in the outrun test above).
+    def run(safety):
+        p, domain, physics = _wave()
+        integ = ImplicitTheta(physics, domain, TimestepControl(), ETA, courant_multiple=1e6, theta=0.5,
+                              newton=NewtonOptions(tol=1e-10, predictor=False), skin=0.1, skin_safety=safety)
+        state = SimState(p)
+        integ.start(state)
+        recs = [integ.step(state, 0.2) for _ in range(6)]
+        return state, recs
+
+    fixed, fixed_recs = run(0.0)
+    adapt, adapt_recs = run(2.0)
+    assert all(r.extra["list_skin"] == 0.1 for r in fixed_recs)
+    skins = [r.extra["list_skin"] for r in adapt_recs]
+    motions = [r.extra["list_motion"] for r in adapt_recs]
+    assert skins[0] == 0.1
+    for k in range(1, len(skins)):
+        adapted = max(0.01, min(0.1, 2.0 * motions[k - 1]))
+        assert skins[k] == skins[k - 1] or skins[k] == pytest.approx(adapted, rel=1e-12), (k, skins, motions)
+    assert min(skins) < 0.05
+    assert all(0.0 < m <= s for m, s in zip(motions, skins))
+    np.testing.assert_allclose(adapt.particles.vel, fixed.particles.vel, atol=1e-8)
+
+
 def test_reflected_start_is_taken_where_omega_dt_is_large_and_changes_no_solution():
     # dt = 2 is ~150 dt_Courant and omega dt = 12.6 for the wave (c_s = 1, wavelength 1):
     # the trapezoidal rule turns the wave's phase by 2 atan(omega dt / 2) = 0.90 pi per step,

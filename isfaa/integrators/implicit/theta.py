@@ -19,6 +19,8 @@ such a mode.
 A step whose solution outran the frozen list is solved again on a list rebuilt around that
 solution (twice the skin each time), starting from whichever of the old solution and the
 first start has the smaller residual there; the iterations of every pass are counted.
+With ``skin_safety`` > 0 the skin adapts: the next list's skin is that multiple of the
+last step's motion about its list's centre, within [0.1, 1] x ``skin``.
 Every residual starts the EOS's T inversion at the step's initial temperatures.
 
 Step control: dt = K dt_Courant (K = ``courant_multiple``); a step whose Newton solve
@@ -49,6 +51,7 @@ from .newton import NewtonOptions, newton_solve, scaled_norm
 from .step_control import CutCeiling, landing_step
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
+SKIN_FLOOR = 0.1        # adaptive skin (skin_safety > 0): never below this fraction of ``skin``
 
 
 @dataclass
@@ -61,6 +64,7 @@ class ImplicitTheta:
     theta: float = 0.5
     newton: NewtonOptions = field(default_factory=NewtonOptions)
     skin: float = 0.1
+    skin_safety: float = 0.0
     sort_every: int = 20
     dt_growth: float = 2.0
     cut_hold: int = 2
@@ -80,6 +84,8 @@ class ImplicitTheta:
         self._steps_begun = 0    # steps begun, rejected attempts not counted (the factorisation's age)
         self._order_version = 0
         self._rebuilds_in_step = 0
+        self._skin_next = self.skin  # the skin of the next list built (adaptive with skin_safety > 0)
+        self._list_motion = (np.nan, np.nan)  # (motion about the list's centre, its skin) at the last solution
         self.builds = 0
         self.matrix_stats: dict[str, float] = {}
 
@@ -127,11 +133,13 @@ class ImplicitTheta:
     def _ensure_list(self, pos: np.ndarray, h: np.ndarray, skin: float | None = None) -> None:
         """Keep a list valid around the positions and smoothing lengths ``pos``, ``h``
         (the step's predicted end state), reusing the current one, and with it the
-        Jacobian pattern and PARDISO's symbolic analysis, while half its skin is left."""
+        Jacobian pattern and PARDISO's symbolic analysis, while half of ``skin`` (default:
+        the next list's skin) is left and its own skin is at most twice ``skin`` (a list
+        much wider than the motion asks for costs pairs beyond the kernel's reach)."""
         periods = self.domain.box_lengths()
-        skin = self.skin if skin is None else skin
+        skin = self._skin_next if skin is None else skin
         nl = self._list
-        if nl is not None and nl.remaining_skin(pos, h, periods) >= 0.5 * self.skin:
+        if nl is not None and nl.skin <= 2.0 * skin and nl.remaining_skin(pos, h, periods) >= 0.5 * skin:
             return
         with self.timers.section("neighbours"):
             self._list = build_neighbour_list(pos, h, periods, self.domain.lo, skin=skin, sort_rows=True)
@@ -171,7 +179,8 @@ class ImplicitTheta:
         e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
         extra = {"newton_iterations": iterations, "newton_residual": result.norms[-1],
                  "rejected_steps": rejected, "dt_cut": float(rejected > 0 or dt < target * (1 - 1e-12)),
-                 "linear_iterations": linear, "list_rebuilds": self._rebuilds_in_step}
+                 "linear_iterations": linear, "list_rebuilds": self._rebuilds_in_step,
+                 "list_motion": self._list_motion[0], "list_skin": self._list_motion[1]}
         return StepRecord(state.time, dt, dt_courant, dt_cfl, dt_force, np.inf, p.kinetic_energy(),
                           p.internal_energy(), e_pot, p.momentum(), extra)
 
@@ -197,7 +206,7 @@ class ImplicitTheta:
         start = None  # Newton's start: the prediction, then the last solution after a list rebuild
         spent = [0, 0]  # Newton and GMRES iterations of the passes before a list rebuild
         for rebuild in range(3):
-            self._ensure_list(pos_guess, h_guess, self.skin * 2.0**rebuild)
+            self._ensure_list(pos_guess, h_guess, self._skin_next * 2.0**rebuild)
             nl, jac = self._list, self._jac
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
@@ -230,9 +239,12 @@ class ImplicitTheta:
             y = result.y.reshape(y0.shape)
             residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
             q = residual.q
-            if nl.still_valid(q.pos, q.h, self.domain.box_lengths()):
+            motion = nl.skin - nl.remaining_skin(q.pos, q.h, self.domain.box_lengths())
+            self._list_motion = (motion, nl.skin)
+            if motion <= nl.skin:  # still valid: every pair within 2 max(h_i, h_j) is listed
                 state.particles, state.rates = q, residual.rates
                 state.eos_state = residual.ctx.eos_state
+                self._adapt_skin(motion)
                 return result
             # outran the frozen list: rebuild it around the solution, with twice the skin, and
             # restart Newton there (pairs gained at the kernel's edge, where W and grad W vanish,
@@ -243,6 +255,15 @@ class ImplicitTheta:
             self._rebuilds_in_step += 1
             self._list = None
         raise NumericalInstability("particles moved beyond the neighbour list three times in one step")
+
+    def _adapt_skin(self, motion: float) -> None:
+        """With ``skin_safety`` > 0 the next list's skin is that multiple of this step's
+        motion about its list's centre (max |dr|/h + max h growth, see
+        ``NeighbourList.remaining_skin``), within [SKIN_FLOOR x skin, skin]: a step whose
+        particles move little pays for no pairs beyond the kernel's reach, and one that
+        outruns its list is solved again on a wider one (``_attempt``)."""
+        if self.skin_safety > 0.0:
+            self._skin_next = min(self.skin, max(SKIN_FLOOR * self.skin, self.skin_safety * motion))
 
     def _reusable_factor(self, jac: BlockJacobian, dt: float) -> bool:
         """Across steps ("steps" reuse): an older factorisation stays a usable approximate
