@@ -85,7 +85,7 @@ class ImplicitTheta:
         self._order_version = 0
         self._rebuilds_in_step = 0
         self._skin_next = self.skin  # the skin of the next list built (adaptive with skin_safety > 0)
-        self._list_motion = (np.nan, np.nan)  # (motion about the list's centre, its skin) at the last solution
+        self._list_motion = (np.nan, np.nan)  # (last solution's motion about its first list's centre, that skin)
         self.builds = 0
         self.matrix_stats: dict[str, float] = {}
 
@@ -205,9 +205,11 @@ class ImplicitTheta:
             h_guess = smoothing_length(p0.mass, rho_guess, self.eta, dim)
         start = None  # Newton's start: the prediction, then the last solution after a list rebuild
         spent = [0, 0]  # Newton and GMRES iterations of the passes before a list rebuild
+        first_list = None
         for rebuild in range(3):
             self._ensure_list(pos_guess, h_guess, self._skin_next * 2.0**rebuild)
             nl, jac = self._list, self._jac
+            first_list = first_list or nl  # the adaptive skin measures the motion about its centre
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
             residual = StepResidual(self, state, dt, nl)
@@ -239,11 +241,12 @@ class ImplicitTheta:
             y = result.y.reshape(y0.shape)
             residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
             q = residual.q
-            motion = nl.skin - nl.remaining_skin(q.pos, q.h, self.domain.box_lengths())
-            self._list_motion = (motion, nl.skin)
-            if motion <= nl.skin:  # still valid: every pair within 2 max(h_i, h_j) is listed
+            periods = self.domain.box_lengths()
+            if nl.still_valid(q.pos, q.h, periods):  # every pair within 2 max(h_i, h_j) is listed
                 state.particles, state.rates = q, residual.rates
                 state.eos_state = residual.ctx.eos_state
+                motion = first_list.skin - first_list.remaining_skin(q.pos, q.h, periods)
+                self._list_motion = (motion, first_list.skin)
                 self._adapt_skin(motion)
                 return result
             # outran the frozen list: rebuild it around the solution, with twice the skin, and
@@ -258,7 +261,8 @@ class ImplicitTheta:
 
     def _adapt_skin(self, motion: float) -> None:
         """With ``skin_safety`` > 0 the next list's skin is that multiple of this step's
-        motion about its list's centre (max |dr|/h + max h growth, see
+        motion about the centre of its first list (the one built or kept around the predicted
+        end state, before any rebuild; max |dr|/h + max h growth, see
         ``NeighbourList.remaining_skin``), within [SKIN_FLOOR x skin, skin]: a step whose
         particles move little pays for no pairs beyond the kernel's reach, and one that
         outruns its list is solved again on a wider one (``_attempt``)."""
