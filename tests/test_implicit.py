@@ -176,7 +176,8 @@ def test_adaptive_skin_follows_the_motion_and_changes_no_solution():
     # skin_safety = 2: a list built after the first one has 2x the last step's motion about
     # its list's centre as its skin (within [0.01, 0.1]); a list is kept while half that skin
     # is left and its own skin is at most twice it.  The wave (predictor off) moves particles
-    # ~0.018 h per 0.2 step, so the first list (0.1) gives way to lists of skin ~0.036.  Every step stays inside its list (motion <= skin, on the
+    # ~0.018 h about the first list (0.1), ~0.004-0.007 h about the later ones, so lists of
+    # 0.01-0.036 follow (measured).  Every step stays inside its list (motion <= skin, on the
     # recorded columns) and the end state is the fixed-skin one to the Newton tolerance
     # (1e-10 on velocities scaled by c_s = 1; atol 1e-8 as in the outrun test above).
     def run(safety):
