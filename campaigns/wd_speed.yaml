@@ -5,8 +5,8 @@ description: >-
   (block SGS refreshed every other step, newton_tol 3e-3, Eisenstat-Walker forcing, the
   neighbour-list skin adapted to the last step's motion: skin_safety 2).  One thread per run, so two runs
   share the two cores as the recorded ones did; summary.csv holds each run's
-  speed_vs_explicit.  K = 1 (~3600 Newton-Krylov steps, hours) is left out.  About 17 min on
-  2 cores from a cached model (2026-12-19); a cold model cache adds the relaxation, ~17 min,
+  speed_vs_explicit.  K = 1 (~3600 Newton-Krylov steps, hours) is left out.  About 15 min on
+  2 cores from a cached model (2026-12-21); a cold model cache adds the relaxation, ~17 min,
   once (the first job relaxes, the others wait for it and load the model).
 threads: 1
 resources: {mem_mb: 2000, mem_mb_per_particle: 0.3, runtime: 60, runtime_per_particle: 0.01}
