@@ -148,7 +148,7 @@ def _dot6(w, l, v):
             + w[l, 4] * v[4] + w[l, 5] * v[5])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     """out = [P, P_r, P_T, P_rr, P_rT, P_TT, e, e_r, e_T, e_rr, e_rT, e_TT, s_pair+rad]
     (sc: Scratch); order 2 skips the third f derivatives (out[3:6], out[9:12] left unset)."""
@@ -161,7 +161,7 @@ def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
     _full_cell(rho, temp, ye, rgas, arad, out, sc, order)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
     """_full given the cell data sc.cm and weights sc.wx, sc.wy (up to ``order``)."""
     d = rho * ye
@@ -251,7 +251,7 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
     return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, inline="always", error_model="numpy")
 def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
@@ -327,7 +327,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     for k in range(6):
         c[k] = 0.0
     for b in range(6):
-        vb = v[b] * dy ** (b // 2)
+        vb = v[b] * (1.0 if b < 2 else (dy if b < 4 else dy * dy))
         for k in range(6):
             c[k] += _MONO[b, k] * vb
     poly = sc.poly
