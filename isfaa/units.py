@@ -7,6 +7,7 @@ K_BOLTZMANN = 1.380649e-16    # erg/K
 M_ELECTRON = 9.1093837015e-28  # g
 AMU = 1.66053906660e-24       # g (atomic mass unit m_u)
 M_PROTON = 1.67262192369e-24  # g
+E_CHARGE = 4.80320471e-10     # esu (elementary charge, CODATA 2018)
 A_RADIATION = 7.565733250e-15  # erg cm^-3 K^-4 (4 sigma_SB / c)
 M_SUN = 1.98841e33            # g (GM_sun / G)
 KM = 1.0e5                    # cm

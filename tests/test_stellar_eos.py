@@ -370,3 +370,122 @@ def test_state_with_a_temperature_guess_is_the_same_state(eos):
         st = eos.state(rho, u, t_guess=guess)
         for name in ("pressure", "sound_speed", "dp_drho", "dp_du", "temperature", "dc_drho", "dc_du"):
             np.testing.assert_allclose(getattr(st, name), getattr(ref, name), rtol=1e-12, err_msg=name)
+
+
+# -- Coulomb correction (coulomb=True) ----------------------------------------------------
+@pytest.fixture(scope="module")
+def eos_coulomb():
+    return StellarEOS(composition_from_spec(CO), coulomb=True)
+
+
+def test_coulomb_ocp_fit_against_independent_fits_and_limits():
+    """w(Gamma) = U_ex / (N_i k T) of the Potekhin & Chabrier (2000) liquid fit against two
+    fits to other Monte Carlo data sets, Yakovlev & Shalybkov (1989; the Helmholtz EOS's,
+    Timmes & Swesty 2000) and Slattery, Doolen & DeWitt (1982), for 1 <= Gamma <= 170, and
+    against the Debye-Hueckel limit (w = -sqrt(3)/2 Gamma^(3/2), phi = -Gamma^(3/2)/sqrt(3))."""
+    from isfaa.physics.eos.stellar.coulomb import ocp_energy, ocp_phi
+
+    g = np.logspace(0.0, np.log10(170.0), 40)
+    w = np.array([ocp_energy(x)[0] for x in g])
+    ys89 = -0.898004 * g + 0.96786 * g**0.25 + 0.220703 * g**-0.25 - 0.86097
+    sdw82 = -0.897744 * g + 0.95043 * g**0.25 + 0.18956 * g**-0.25 - 0.81487
+    # measured 2.5e-3 and 1.4e-3: the fits differ by the spread of their MC data (0.1-0.3 %)
+    assert np.max(rel(w, ys89)) < 5e-3
+    assert np.max(rel(w, sdw82)) < 3e-3
+    for x in (1e-8, 1e-6):  # the next order is ~Gamma^(3/2) relative: 2.5e-5 at 1e-6
+        assert rel(ocp_energy(x)[0], -np.sqrt(3.0) / 2.0 * x**1.5) < 1e-4
+        assert rel(ocp_phi(x), -x**1.5 / np.sqrt(3.0)) < 1e-4
+    # w = Gamma dphi/dGamma; D w, D^2 w = (d/d ln Gamma) w, (d/d ln Gamma)^2 w: central
+    # differences in ln Gamma (step 1e-4: truncation ~1e-8 relative)
+    h = 1e-4
+    for x in (1e-3, 0.3, 1.0, 20.0, 170.0, 1e3):
+        up, dn = x * np.exp(h), x * np.exp(-h)
+        w0, dw, d2w = ocp_energy(x)
+        assert rel((ocp_phi(up) - ocp_phi(dn)) / (2 * h), w0) < 1e-7
+        assert rel((ocp_energy(up)[0] - ocp_energy(dn)[0]) / (2 * h), dw) < 1e-7
+        assert rel((ocp_energy(up)[1] - ocp_energy(dn)[1]) / (2 * h), d2w) < 1e-7
+
+
+def test_coulomb_term_is_the_mean_ion_ocp(eos, eos_coulomb):
+    """Off by default; on, P and e change by n_i k T w / 3 and R T w, Gamma = zbar^(5/3)
+    e^2 / (a_e k T) from its definition; in ultra-relativistic degenerate matter the ratio
+    to the electron pressure is Salpeter's (1961, ApJ 134, 669) lattice correction."""
+    from isfaa.physics.eos.stellar.coulomb import ocp_energy
+    from isfaa.units import C_LIGHT, E_CHARGE, H_PLANCK
+
+    assert StellarEOS(composition_from_spec(CO)).coulomb is False
+    c = eos.composition
+    rho = 10.0 ** RNG.uniform(2.0, 10.0, 50)
+    temp = 10.0 ** RNG.uniform(4.0, 10.0, 50)
+    a_e = (3.0 / (4.0 * np.pi * rho * c.ye / AMU)) ** (1.0 / 3.0)
+    gamma = c.zbar ** (5.0 / 3.0) * E_CHARGE**2 / (a_e * K_BOLTZMANN * temp)
+    w = np.array([ocp_energy(g)[0] for g in gamma])
+    r_ion = K_BOLTZMANN / (c.abar * AMU)
+    plain, coul = eos.thermo(rho, temp), eos_coulomb.thermo(rho, temp)
+    # differences of totals: round-off of the totals (1e-14) over |term| / total <= 50
+    np.testing.assert_allclose(coul.energy - plain.energy, r_ion * temp * w, rtol=1e-10)
+    np.testing.assert_allclose(coul.pressure - plain.pressure, rho * r_ion * temp * w / 3.0, rtol=1e-10)
+    # rho 1e10, T 1e7 (Gamma ~ 1e3, x_F = p_F / m_e c ~ 17): P_C / P_e -> -1.2 (w / 0.9 Gamma)
+    # (4 / 9 pi)^(1/3) alpha zbar^(2/3) (-1.66 %: Salpeter's ion-sphere value with the
+    # fit's Madelung term); P_e differs from its ultra-relativistic limit by ~1 / x_F^2 = 0.4 %
+    rho1, t1 = np.array([1e10]), np.array([1e7])
+    g1 = c.zbar ** (5.0 / 3.0) * E_CHARGE**2 / (K_BOLTZMANN * t1[0]) * (4.0 * np.pi * rho1[0] * c.ye / (3.0 * AMU)) ** (1.0 / 3.0)
+    alpha = 2.0 * np.pi * E_CHARGE**2 / (H_PLANCK * C_LIGHT)
+    salpeter = -1.2 * (ocp_energy(g1)[0] / (-0.9 * g1)) * (4.0 / (9.0 * np.pi)) ** (1.0 / 3.0) * alpha * c.zbar ** (2.0 / 3.0)
+    p0, p1 = eos.thermo(rho1, t1).pressure[0], eos_coulomb.thermo(rho1, t1).pressure[0]
+    assert abs((p1 - p0) / p0 / salpeter - 1.0) < 1e-2
+    # per-state composition: the mean ion of pure He4 (zbar = 2) is exact.  Measured: P and
+    # T to 2e-15, the derivatives to 2.2e-10: the per-state coupling coefficient (numpy
+    # power on arrays) differs from the scalar one by an ulp, and (dP/drho)_u = P_r - P_T
+    # u_r / u_T amplifies that by 1 / u_T in degenerate matter
+    he = StellarEOS(composition_from_spec("He4:1"), coulomb=True)
+    rho2 = np.logspace(2, 9, 8)
+    u2 = he.energy(rho2, np.full(8, 1e7))
+    ref = he.state(rho2, u2)
+    mixed = eos_coulomb.state(rho2, u2, ye=np.full(8, 0.5), abar=np.full(8, 4.0))
+    for name, tol in (("pressure", 1e-13), ("temperature", 1e-13), ("sound_speed", 1e-11),
+                      ("dp_drho", 1e-9), ("dp_du", 1e-9)):
+        np.testing.assert_allclose(getattr(mixed, name), getattr(ref, name), rtol=tol, err_msg=name)
+
+
+def test_coulomb_eos_is_consistent_and_inverts(eos_coulomb):
+    """The Coulomb term is the derivative set of one free energy: Maxwell relation, T ds =
+    du, (rho, T) and (rho, u) derivatives against central differences, the T(rho, u)
+    round trip, as for the plain EOS (the same tolerances and reasons above)."""
+    e = eos_coulomb
+    rho = 10.0 ** RNG.uniform(2.0, 10.0, 60)
+    temp = 10.0 ** RNG.uniform(4.0, 10.0, 60)
+    s = e.thermo(rho, temp)
+    rhs = (s.pressure - temp * s.dp_dT) / rho**2
+    assert np.all(np.abs(s.du_drho - rhs) <= 1e-10 * s.pressure / rho**2)
+    for name, f, x, scale in (("dp_drho", lambda r: e.thermo(r, temp).pressure, rho, s.pressure / rho),
+                              ("dp_dT", lambda t: e.thermo(rho, t).pressure, temp, s.pressure / temp),
+                              ("du_drho", lambda r: e.thermo(r, temp).energy, rho, s.energy / rho),
+                              ("du_dT", lambda t: e.thermo(rho, t).energy, temp, s.energy / temp)):
+        err = np.abs(getattr(s, name) - central(f, x))
+        assert np.all(err <= 1e-6 * np.abs(central(f, x)) + 1e-7 * scale), name
+    # round trip: u to round-off, T to 1e-14 / (d ln u / d ln T)
+    u = s.energy
+    t2 = e.temperature(rho, u)
+    np.testing.assert_allclose(e.thermo(rho, t2).energy, u, rtol=2e-13)
+    assert np.all(np.abs(t2 / temp - 1.0) <= 1e-12 + 1e-13 / (s.du_dT * temp / u))
+    # (rho, u) interface where the thermal energy matters (d ln u / d ln T > 0.05)
+    keep = s.du_dT * temp / u > 0.05
+    r, v = rho[keep], u[keep]
+    st = e.state(r, v)
+    np.testing.assert_allclose(st.pressure, s.pressure[keep], rtol=1e-10)
+    for name, f, x, scale in (("dp_drho", lambda q: e.state(q, v).pressure, r, st.pressure / r),
+                              ("dp_du", lambda q: e.state(r, q).pressure, v, r),
+                              ("dc_drho", lambda q: e.state(q, v).sound_speed, r, st.sound_speed / r),
+                              ("dc_du", lambda q: e.state(r, q).sound_speed, v, st.sound_speed / v)):
+        ref = central(f, x)
+        assert np.all(np.abs(getattr(st, name) - ref) <= 1e-6 * np.abs(ref) + 3e-7 * scale), name
+    ds_dt = central(lambda t: e.thermo(rho, t).entropy, temp)
+    assert np.all(np.abs(ds_dt - s.du_dT / temp)[keep] <= (1e-6 * s.du_dT / temp + 1e-7 * s.entropy / temp)[keep])
+
+
+def test_coulomb_pressure_below_zero_is_refused(eos_coulomb):
+    # rho = 1 g/cc, T = 1e4 K: Gamma ~ 450, the fully ionised Coulomb term exceeds the
+    # thermal pressure (P_C / P = -2.5 without the guard): an error naming the state
+    with pytest.raises(EOSRangeError, match=r"P <= 0 at rho = 1 g/cm\^3, T = 1e\+04 K"):
+        eos_coulomb.thermo(np.array([1.0]), np.array([1e4]))

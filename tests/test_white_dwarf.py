@@ -217,6 +217,35 @@ def test_bad_white_dwarf_input_exits_2_and_writes_nothing(tmp_path, capsys, sett
     assert not out.exists()
 
 
+def test_coulomb_needs_the_stellar_eos(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["run", "white_dwarf", "--out", str(out), "--set", "eos=degenerate_ideal",
+                 "--set", "coulomb=true", "--quiet"]) == 2
+    assert "coulomb" in capsys.readouterr().err
+    assert not out.exists()
+
+
+def test_coulomb_correction_compacts_the_1d_model_as_the_chandrasekhar_sequence_predicts(tmp_path, monkeypatch):
+    """The Coulomb term lowers P by ~1.7 % in the degenerate interior (P_C / P_e -> -1.66 %
+    in the ultra-relativistic limit, Salpeter 1961), i.e. K in P = K rho^(4/3), so M_Ch
+    by 1.5 x 1.66 = 2.5 %: the 1.2 Msun star sits where a 1.2 x 1.025 = 1.23 Msun star without
+    it would.  Along the Chandrasekhar sequence (1.2 -> 1.3 Msun: rho_c x 2.86, i.e. d ln rho_c
+    / dM = 10.5 / Msun) that is rho_c x exp(10.5 x 0.0306) = 1.38 and R -7 %.  Measured:
+    x 1.355, R -8.3 %.  The band allows the linearisation and the non-ultra-relativistic
+    outer layers; a no-Coulomb key is kept apart from the Coulomb one."""
+    from isfaa.scenes.white_dwarf import _star_spec
+
+    monkeypatch.setenv("ISFAA_CACHE_DIR", str(tmp_path))
+    _star_spec.cache_clear()
+    plain = _star_spec("stellar", "C12:0.5,O16:0.5", 1e7, 1.2).model
+    coul = _star_spec("stellar", "C12:0.5,O16:0.5", 1e7, 1.2, True).model
+    _star_spec.cache_clear()
+    assert len(list(tmp_path.glob("star1d_*.h5"))) == 2
+    assert 1.28 < coul.rho[0] / plain.rho[0] < 1.48
+    assert -0.11 < coul.radius / plain.radius - 1.0 < -0.05
+    np.testing.assert_allclose(coul.mass, plain.mass, rtol=1e-6)
+
+
 def test_bad_accretion_input_exits_2(tmp_path, capsys):
     out = tmp_path / "run"
     assert main(["run", "wd_accretion", "--out", str(out), "--set", "accreted_composition=He3:1"]) == 2

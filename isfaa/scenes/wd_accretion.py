@@ -62,7 +62,7 @@ class WDAccretion(WhiteDwarf):
     def build(self, values):
         setup = super().build(values)
         t_acc = values["accreted_temperature"]
-        accreted = make_star_eos(values["eos"], values["accreted_composition"])
+        accreted = make_star_eos(values["eos"], values["accreted_composition"], values["coulomb"])
         rate = values["mdot"] * values["acceleration"] * M_SUN / YEAR
         acc_comp = composition_from_spec(values["accreted_composition"])
         per_particle = isinstance(setup.physics.eos, StellarEOS)  # the EOS that reads (ye, abar)

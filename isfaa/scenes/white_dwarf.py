@@ -45,6 +45,9 @@ WHITE_DWARF_PARAMS = {
     "n": Param(5000, int, "particles", "number of SPH particles", minimum=100),
     "eos": Param("stellar", str, "", "equation of state: ions + e-/e+ Fermi gas + radiation (stellar), or "
                  "cold electrons + ideal ions (degenerate_ideal)", choices=EOS_CHOICES),
+    # off: the Chandrasekhar check (rho_c, R of the 1D model) is for the ideal Fermi gas
+    "coulomb": Param(False, bool, "", "add the ion-ion Coulomb correction (liquid one-component plasma of "
+                     "the mean ion, Potekhin & Chabrier 2000) to the stellar EOS"),
     "softening": Param(None, float, "cm", "fixed gravitational softening (none = adaptive, h)",
                        positive=True, optional=True),
     "gravity": Param("tree", str, "", "self-gravity solver: Barnes-Hut tree or direct summation",
@@ -101,8 +104,8 @@ WHITE_DWARF_PARAMS = {
 }
 
 # everything that changes the relaxed particle model (the cache key)
-MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "kernel", "eta", "alpha", "beta",
-              "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity",
+MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "coulomb", "kernel", "eta", "alpha",
+              "beta", "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity",
               "opening_angle", "relax_tol", "seed", "courant", "force_factor")
 
 
@@ -121,13 +124,16 @@ class StarSpec:
         return 1.0 / np.sqrt(G_NEWTON * rho_mean)
 
 
-def make_star_eos(name: str, composition: str):
+def make_star_eos(name: str, composition: str, coulomb: bool = False):
     try:
         comp = composition_from_spec(composition)
     except ValueError as err:
         raise ParameterError(f"parameter 'composition' = {composition!r}: {err}") from None
     if name == "stellar":
-        return StellarEOS(comp)
+        return StellarEOS(comp, coulomb=coulomb)
+    if coulomb:
+        raise ParameterError(f"parameter 'coulomb' = true needs eos = 'stellar' (eos = {name!r} has no "
+                             f"Coulomb term)")
     if name == "degenerate_ideal":
         return DegenerateIdeal(comp.mu_e, comp.abar)
     raise ParameterError(f"parameter 'eos' = {name!r} is not allowed; choose one of: {', '.join(EOS_CHOICES)}")
@@ -135,17 +141,21 @@ def make_star_eos(name: str, composition: str):
 
 def star_spec(values) -> StarSpec:
     """Solve the isothermal 1D structure; ParameterError if no such star exists."""
-    return _star_spec(values["eos"], values["composition"], values["temperature"], values["mass"])
+    return _star_spec(values["eos"], values["composition"], values["temperature"], values["mass"],
+                      values["coulomb"])
 
 
 @lru_cache(maxsize=16)  # a pure function of its arguments: validate() and build() share it
-def _star_spec(eos_name: str, composition: str, temperature: float, mass: float) -> StarSpec:
+def _star_spec(eos_name: str, composition: str, temperature: float, mass: float,
+               coulomb: bool = False) -> StarSpec:
     """The EOS and the 1D model; the model is cached on disk (solving it takes ~10 s:
     a root search in rho_c over adaptive ODE integrations), so every run and every
     campaign plan after the first reads it back."""
-    eos = make_star_eos(eos_name, composition)
+    eos = make_star_eos(eos_name, composition, coulomb)
     key = {"kind": "hydrostatic_1d", "eos": eos_name, "composition": composition, "temperature": temperature,
            "mass": mass, "density_range": MODEL_DENSITY_RANGE}
+    if coulomb:  # absent when off, so the models solved before the switch existed stay valid
+        key["coulomb"] = True
     path = cache.model_path("star1d", key)
     profiles = cache.load_profiles(path, ("r", "m", "rho", "pressure"))
     if profiles is not None:
@@ -189,7 +199,7 @@ class WhiteDwarf(Scene):
     def initial_particles(self, values, spec: StarSpec, physics, domain) -> tuple[ParticleSet, dict]:
         if not values["relax"]:
             return self.lattice_star(values, spec, physics, domain), {"relaxed": 0.0}
-        key = {k: values[k] for k in MODEL_KEYS}
+        key = {k: values[k] for k in MODEL_KEYS if k != "coulomb" or values[k]}  # off: the keys before it
         path = cache.model_path(self.name_of_model, key)
         with cache.model_lock(path):  # jobs started together relax a model once; the others load it
             cached = cache.load_model(path)

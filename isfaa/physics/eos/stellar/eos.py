@@ -9,6 +9,7 @@ import numpy as np
 from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
 from ..base import EOSRangeError, EOSState
 from .composition import NUCLIDES, Composition
+from .coulomb import coupling_coefficient
 from .interp import invert_kernel, state_kernel, thermo_kernel
 from .table import HelmTable, TableGrid, load_table
 
@@ -42,7 +43,11 @@ class StellarEOS:
     every derivative is an exact derivative of one interpolant (thermodynamically
     consistent).  Energies exclude the rest mass of the net electrons and count 2 m_e c^2
     per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
-    drops it).  No Coulomb (plasma) corrections, as in pynucastro's StellarEOS.
+    drops it).  Coulomb (ion-ion) correction, off by default as in pynucastro's StellarEOS:
+    ``coulomb=True`` adds the liquid one-component plasma of the mean ion (Potekhin &
+    Chabrier 2000; ``coulomb.py``), e.g. -1.3 % in P at the centre of a 1.2 Msun C/O white
+    dwarf; where it would make P <= 0 (cold, dilute matter, which is not fully ionised)
+    ``thermo`` and ``state`` raise EOSRangeError.
 
     Range: rho ye in [1e-6, 1e12] g/cm^3, T in [1e3, 1e11] K (``TableGrid``).  Densities
     outside raise ValueError; temperatures outside are extrapolated by the edge cell's
@@ -55,6 +60,7 @@ class StellarEOS:
     composition: Composition
     radiation: bool = True
     grid: TableGrid = TableGrid()
+    coulomb: bool = False
     name: str = "stellar"
     takes_temperature_guess = True  # state(..., t_guess=...): see Physics.eos_state
     _table: HelmTable = field(init=False, repr=False, compare=False)
@@ -72,6 +78,21 @@ class StellarEOS:
         rgas = K_BOLTZMANN / (self.composition.abar * AMU)
         arad = A_RADIATION if self.radiation else 0.0
         return tab.data, gd, gt, float(self.composition.ye), rgas, arad
+
+    @functools.cached_property
+    def _coulomb_coefficient(self) -> float:
+        """g in Gamma = g rho^(1/3) / T for the composition's mean ion; 0 without Coulomb."""
+        c = self.composition
+        return float(coupling_coefficient(c.ye, c.abar)) if self.coulomb else 0.0
+
+    def _check_pressure(self, pressure, rho, temp) -> None:
+        """EOSRangeError where the Coulomb term leaves P <= 0."""
+        if self.coulomb and pressure.size and not pressure.min() > 0.0:
+            k = int(np.argmin(pressure))
+            raise EOSRangeError(f"StellarEOS(coulomb=True): P <= 0 at rho = {rho[k]:.3g} g/cm^3, "
+                                f"T = {temp[k]:.3g} K (the Coulomb term of a fully ionised plasma "
+                                f"exceeds the thermal pressure: such matter is not fully ionised); "
+                                f"use coulomb=False or stay at higher T or rho")
 
     @property
     def t_min(self) -> float:
@@ -125,7 +146,8 @@ class StellarEOS:
         self._check_density(r)
         res = np.empty((9, r.size))
         tab, gd, gt, ye, rgas, arad = self._kernel_args
-        thermo_kernel(tab, gd, gt, r, t, ye, rgas, arad, self._ion_entropy0, res)
+        thermo_kernel(tab, gd, gt, r, t, ye, rgas, arad, self._coulomb_coefficient, self._ion_entropy0, res)
+        self._check_pressure(res[0], r, t)
         return ThermoState(*(res[k].reshape(shape) for k in range(9)))
 
     def temperature(self, rho, u, t_guess=None):
@@ -136,7 +158,7 @@ class StellarEOS:
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         out = np.empty_like(r)
         tab, gd, gt, ye, rgas, arad = self._kernel_args
-        invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, 0, tg, out)
+        invert_kernel(tab, gd, gt, r, uu, ye, rgas, arad, self._coulomb_coefficient, 0, tg, out)
         return out.reshape(shape)
 
     def state(self, rho, u, t_guess=None, ye=None, abar=None) -> EOSState:
@@ -145,15 +167,24 @@ class StellarEOS:
         c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho).  ``ye`` and ``abar``:
         per-state composition (e.g. accreted matter mixed in), else the EOS's own; the
         electron table depends on rho ye only and the ions on abar, so any mixture of
-        fully ionised nuclides is exact (Coulomb terms aside)."""
+        fully ionised nuclides is exact (with ``coulomb=True`` the Coulomb term takes the
+        mixture's mean ion, zbar = ye abar)."""
         shape, (r, uu) = self._flat(rho, u, positive=(True, False))
         tab, gd, gt, ye0, rgas0, arad = self._kernel_args
         ye_k = np.full(r.size, ye0) if ye is None else self._flat(ye, r)[1][0]
-        rgas_k = np.full(r.size, rgas0) if abar is None else K_BOLTZMANN / (self._flat(abar, r)[1][0] * AMU)
+        abar_k = None if abar is None else self._flat(abar, r)[1][0]
+        rgas_k = np.full(r.size, rgas0) if abar is None else K_BOLTZMANN / (abar_k * AMU)
+        if not self.coulomb:
+            g_k = np.zeros(r.size)
+        elif ye is None and abar is None:
+            g_k = np.full(r.size, self._coulomb_coefficient)
+        else:
+            g_k = coupling_coefficient(ye_k, self.composition.abar if abar is None else abar_k)
         self._check_density(r, None if ye is None else ye_k)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
         res = np.empty((7, r.size))
-        state_kernel(tab, gd, gt, r, uu, ye_k, rgas_k, arad, tg, res)
+        state_kernel(tab, gd, gt, r, uu, ye_k, rgas_k, arad, g_k, tg, res)
+        self._check_pressure(res[0], r, res[4])
         c = [res[k].reshape(shape) for k in range(7)]
         return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
 
@@ -163,7 +194,7 @@ class StellarEOS:
         self._check_density(r)
         out = np.empty_like(r)
         tab, gd, gt, ye, rgas, arad = self._kernel_args
-        invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, 1, np.zeros_like(r), out)
+        invert_kernel(tab, gd, gt, r, p, ye, rgas, arad, self._coulomb_coefficient, 1, np.zeros_like(r), out)
         return out.reshape(shape)
 
     def internal_energy(self, rho, pressure):

@@ -12,6 +12,7 @@ Totals (per gram; d = rho ye; F = pair free energy per volume):
   electrons+positrons  P = d F_d - F,  e = (F - T F_T) / rho,  s = -F_T / rho
   ions (ideal)          P = rho R T,  e = 3/2 R T,  R = k / (abar m_u)
   radiation             P = a T^4 / 3,  e = a T^4 / rho,  s = 4 a T^3 / (3 rho)
+  Coulomb (optional)    P = rho e / 3,  e = R T w(Gamma),  s = R (w - phi)  (``coulomb.py``)
 Out of the table the edge cell's polynomial is extrapolated (consistent but inaccurate).
 """
 from __future__ import annotations
@@ -24,6 +25,7 @@ import numpy as np
 from numba import njit, prange
 
 from ....units import AMU, K_BOLTZMANN
+from .coulomb import add_coulomb, coulomb_energy_pressure
 
 Scratch = namedtuple("Scratch", "wx wy v0 v1 f cm q poly")
 
@@ -149,20 +151,21 @@ def _dot6(w, l, v):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _full(tab, gd, gt, rho, temp, ye, rgas, arad, out, sc, order):
+def _full(tab, gd, gt, rho, temp, ye, rgas, arad, gcoef, out, sc, order):
     """out = [P, P_r, P_T, P_rr, P_rT, P_TT, e, e_r, e_T, e_rr, e_rT, e_TT, s_pair+rad]
-    (sc: Scratch); order 2 skips the third f derivatives (out[3:6], out[9:12] left unset)."""
+    (sc: Scratch); order 2 skips the third f derivatives (out[3:6], out[9:12] left unset);
+    gcoef > 0 adds the Coulomb term (``coulomb.py``, Gamma = gcoef rho^(1/3) / T)."""
     d = rho * ye
     i, zx, dx = _locate(d, gd[0], gd[1], gd[2:])
     j, zy, dy = _locate(temp, gt[0], gt[1], gt[2:])
     _weights(zx, dx, order, sc.wx)
     _weights(zy, dy, order, sc.wy)
     _gather(tab, i, j, sc.cm)
-    _full_cell(rho, temp, ye, rgas, arad, out, sc, order)
+    _full_cell(rho, temp, ye, rgas, arad, gcoef, out, sc, order)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
+def _full_cell(rho, temp, ye, rgas, arad, gcoef, out, sc, order):
     """_full given the cell data sc.cm and weights sc.wx, sc.wy (up to ``order``)."""
     d = rho * ye
     wx = sc.wx
@@ -196,6 +199,8 @@ def _full_cell(rho, temp, ye, rgas, arad, out, sc, order):
         out[10] = -ye * t * f[1, 2] / rho + t * f[0, 2] / r2 - 4.0 * at3 / r2
         out[11] = -(f[0, 2] + t * f[0, 3]) / rho + 12.0 * arad * t * t / rho
     out[12] = -f[0, 1] / rho + 4.0 * at3 / (3.0 * rho)
+    if gcoef > 0.0:
+        add_coulomb(rho, temp, gcoef, rgas, out, order)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -214,14 +219,14 @@ def _sound(q, rho):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, s_ion0, res):
+def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, gcoef, s_ion0, res):
     """res[:, k] = P, e, s, P_r, P_T, e_r, e_T, gamma1, c_s; s includes the ideal ions
     s_ion = s_ion0 + R (3/2 ln T - ln rho) (Sackur-Tetrode, s_ion0 from the composition)."""
     for c in prange((rho.size + _CHUNK - 1) // _CHUNK):
       sc = _scratch()
       q = sc.q
       for k in range(c * _CHUNK, min(rho.size, (c + 1) * _CHUNK)):
-        _full(tab, gd, gt, rho[k], temp[k], ye, rgas, arad, q, sc, 2)
+        _full(tab, gd, gt, rho[k], temp[k], ye, rgas, arad, gcoef, q, sc, 2)
         c2 = q[1] + q[2] * (q[0] / (rho[k] * rho[k]) - q[7]) / q[8]
         res[0, k] = q[0]
         res[1, k] = q[6]
@@ -235,24 +240,37 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, s_ion0, res):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, mode):
+def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, gcoef, mode):
     """Energy (mode 0) or pressure (mode 1) at T node j and the fixed d (weights wx)."""
     f0 = 0.0
     f1 = 0.0
     t2 = temp * temp
+    coul = 0.0
+    if gcoef > 0.0:
+        ec, _, pc, _ = coulomb_energy_pressure(rho, temp, gcoef, rgas)
+        coul = ec if mode == 0 else pc
     if mode == 0:
         for a in range(6):
             f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
             f1 += wx[0, a] * tab[i + (a % 2), j, a // 2, 1]
-        return (f0 - temp * f1) / rho + 1.5 * rgas * temp + arad * t2 * t2 / rho
+        return (f0 - temp * f1) / rho + 1.5 * rgas * temp + arad * t2 * t2 / rho + coul
     for a in range(6):
         f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
         f1 += wx[1, a] * tab[i + (a % 2), j, a // 2, 0]
-    return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0
+    return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0 + coul
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
+def _coulomb_value(rho, temp, gcoef, rgas, mode):
+    """(value, d value / dT) of the Coulomb energy (mode 0) or pressure (mode 1)."""
+    e, e_t, p, p_t = coulomb_energy_pressure(rho, temp, gcoef, rgas)
+    if mode == 0:
+        return e, e_t
+    return p, p_t
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
     (jguess < 0) from an ideal-gas/radiation estimate of the excess over the T_min value,
@@ -266,7 +284,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     if jguess < 0:
         # the value at T_min (the degenerate floor), then the thermal excess over it as an
         # ideal gas (ions + half the electrons) or radiation: a start within a few cells
-        v_min = _node_value(tab, i, 0, wx, d, rho, tn[0], ye, rgas, arad, mode)
+        v_min = _node_value(tab, i, 0, wx, d, rho, tn[0], ye, rgas, arad, gcoef, mode)
         if target <= v_min:
             return tn[0], i, -1
         excess = target - v_min
@@ -280,12 +298,12 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
         t0 = min(t_id, t_rad)
         jguess = int(math.floor((math.log10(t0) - gt[0]) * gt[1]))
     j0 = min(max(jguess, 0), nt - 2)
-    if _node_value(tab, i, j0, wx, d, rho, tn[j0], ye, rgas, arad, mode) <= target:
+    if _node_value(tab, i, j0, wx, d, rho, tn[j0], ye, rgas, arad, gcoef, mode) <= target:
         lo = j0
         hi = j0 + 1
         step = 1
         while True:
-            if _node_value(tab, i, hi, wx, d, rho, tn[hi], ye, rgas, arad, mode) > target:
+            if _node_value(tab, i, hi, wx, d, rho, tn[hi], ye, rgas, arad, gcoef, mode) > target:
                 break
             if hi == nt - 1:
                 return tn[nt - 1], i, -1
@@ -299,14 +317,14 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
         while True:
             if lo < 0:
                 return tn[0], i, -1
-            if _node_value(tab, i, lo, wx, d, rho, tn[lo], ye, rgas, arad, mode) <= target:
+            if _node_value(tab, i, lo, wx, d, rho, tn[lo], ye, rgas, arad, gcoef, mode) <= target:
                 break
             hi = lo
             step *= 2
             lo = max(hi - step, 0) if hi > 0 else -1
     while hi - lo > 1:
         mid = (lo + hi) // 2
-        if _node_value(tab, i, mid, wx, d, rho, tn[mid], ye, rgas, arad, mode) <= target:
+        if _node_value(tab, i, mid, wx, d, rho, tn[mid], ye, rgas, arad, gcoef, mode) <= target:
             lo = mid
         else:
             hi = mid
@@ -357,13 +375,20 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
     zb = 1.0
     ya = poly[0]
     yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
+    if gcoef > 0.0:  # the Coulomb term is not a polynomial in z: added where evaluated
+        ya += _coulomb_value(rho, tj, gcoef, rgas, mode)[0]
+        yb += _coulomb_value(rho, tj + dy, gcoef, rgas, mode)[0]
     z = -ya / (yb - ya) if yb != ya else 0.5
     scale = 1e-14 * abs(target)
     for _ in range(60):
         y = poly[0] + z * (poly[1] + z * (poly[2] + z * (poly[3] + z * (poly[4] + z * poly[5]))))
+        dydz = poly[1] + z * (2.0 * poly[2] + z * (3.0 * poly[3] + z * (4.0 * poly[4] + z * 5.0 * poly[5])))
+        if gcoef > 0.0:
+            vc, vc_t = _coulomb_value(rho, tj + dy * z, gcoef, rgas, mode)
+            y += vc
+            dydz += dy * vc_t
         if abs(y) <= scale:
             break  # residual at round-off (degenerate matter: u barely depends on T)
-        dydz = poly[1] + z * (2.0 * poly[2] + z * (3.0 * poly[3] + z * (4.0 * poly[4] + z * 5.0 * poly[5])))
         if y < 0.0:
             za = z
         else:
@@ -379,7 +404,7 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, mode, jguess, sc):
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
+def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, tguess, out):
     """Vectorised _invert_point; tguess <= 0 means no guess."""
     lt0 = gt[0]
     inv = gt[1]
@@ -392,13 +417,14 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, mode, tguess, out):
             jg = int(math.floor((math.log10(tguess[k]) - lt0) * inv))
             if jg > nt - 2:
                 jg = -1
-        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, mode, jg, sc)[0]
+        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, gcoef, mode, jg, sc)[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
-def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
+def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, gcoef, tguess, res):
     """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho (rows
-    contiguous: res[c] is one field); ``ye`` and ``rgas`` = k/(abar m_u) per state."""
+    contiguous: res[c] is one field); ``ye``, ``rgas`` = k/(abar m_u) and ``gcoef`` (the
+    Coulomb coupling coefficient, 0: no Coulomb term) per state."""
     lt0 = gt[0]
     inv = gt[1]
     nt = gt.size - 2
@@ -414,14 +440,15 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, tguess, res):
         r = rho[k]
         yk = ye[k]
         rk = rgas[k]
-        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, 0, jg, sc)
+        gk = gcoef[k]
+        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, gk, 0, jg, sc)
         if j < 0:
-            _full(tab, gd, gt, r, t, yk, rk, arad, q, sc, 3)
+            _full(tab, gd, gt, r, t, yk, rk, arad, gk, q, sc, 3)
         else:  # reuse the inversion's cell data and d weights
             tj = gt[2 + j]
             dy = gt[3 + j] - tj
             _weights((t - tj) / dy, dy, 3, sc.wy)
-            _full_cell(r, t, yk, rk, arad, q, sc, 3)
+            _full_cell(r, t, yk, rk, arad, gk, q, sc, 3)
         c2, c2_r, c2_t = _sound(q, r)
         et = q[8]
         c = math.sqrt(c2) if c2 > 0.0 else 0.0
