@@ -91,8 +91,10 @@ COMMON = {
                             choices=("pardiso", "block-jacobi", "block-sgs", "block-amg")),
     "krylov_maxiter": Param(60, int, "", "Newton-Krylov: GMRES iterations per Newton iteration", minimum=1),
     "krylov_forcing": Param("constant", str, "", "Newton-Krylov: GMRES tolerance per Newton iteration, "
-                            "constant 1e-3 or Eisenstat-Walker (loose far from the root, 0.1 down to 1e-3)",
-                            choices=("constant", "eisenstat-walker")),
+                            "constant krylov_tol or Eisenstat-Walker (loose far from the root, 0.1 down to "
+                            "krylov_tol)", choices=("constant", "eisenstat-walker")),
+    "krylov_tol": Param(1e-3, float, "", "Newton-Krylov: GMRES relative tolerance (krylov_forcing=constant), "
+                        "or the floor of the Eisenstat-Walker sequence", positive=True, maximum=0.5),
     "krylov_side": Param("left", str, "", "Newton-Krylov: GMRES preconditioned on the left (stops on the "
                          "preconditioned residual) or on the right (stops on the true |F + J dy|)",
                          choices=("left", "right")),

@@ -12,6 +12,19 @@ def test_constant_forcing_is_krylov_tol():
     assert forcing_term(opts, [1.0, 0.5], 0.1) == 1e-3
 
 
+def test_krylov_tol_parameter_reaches_the_newton_options():
+    from isfaa.params import COMMON
+    from isfaa.params import ParameterError
+    from isfaa.run.runner import _newton_options
+
+    values = {k: p.default for k, p in COMMON.items()}
+    assert _newton_options({**values, "krylov_tol": 2e-2}).krylov_tol == 2e-2
+    assert COMMON["krylov_tol"].default == NewtonOptions().krylov_tol
+    for bad in (0.0, 0.6):  # positive, at most 0.5 (GMRES reducing its residual by < 2x is no solve)
+        with pytest.raises(ParameterError, match="krylov_tol"):
+            COMMON["krylov_tol"].coerce("krylov_tol", str(bad))
+
+
 def test_eisenstat_walker_sequence():
     # Eisenstat & Walker 1996 choice 2 with gamma 0.9, alpha 2, clipped to [krylov_tol, 0.1]
     opts = NewtonOptions(solver="newton-krylov", krylov_tol=1e-3, krylov_forcing="eisenstat-walker")

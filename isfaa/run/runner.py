@@ -69,7 +69,7 @@ def _newton_options(values: dict) -> NewtonOptions:
     try:
         return NewtonOptions(values["newton_tol"], values["newton_max_iter"], values["solver"],
                              values["jacobian_reuse"], krylov_maxiter=values["krylov_maxiter"],
-                             krylov_forcing=values["krylov_forcing"],
+                             krylov_forcing=values["krylov_forcing"], krylov_tol=values["krylov_tol"],
                              preconditioner=values["preconditioner"], predictor=values["newton_predictor"],
                              reflected_start=values["newton_reflected_start"], rate_abort=values["newton_rate_abort"],
                              merit=values["newton_merit"], min_iter=values["newton_min_iter"],
