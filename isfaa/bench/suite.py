@@ -89,7 +89,8 @@ def bench_primitives() -> None:
 
 def bench_eos() -> None:
     """Stellar EOS (50/50 C/O): 1e5 random states, rho in [1, 1e10] g/cc, T in [1e4, 1e10] K;
-    state(rho, u) includes the T(rho, u) inversion.  Target 20 ms each (warm)."""
+    state(rho, u) includes the T(rho, u) inversion.  Target 20 ms each (warm).  Then the
+    same with the Coulomb term (rho in [1e2, 1e10])."""
     from ..physics.eos import StellarEOS, composition_from_spec
     from ..physics.eos.stellar.table import load_table
 
@@ -108,6 +109,15 @@ def bench_eos() -> None:
     print(f"stellar eos 1e5 states: thermo(rho, T) {1e3 * t_thermo:.1f} ms, state(rho, u) "
           f"{1e3 * t_state:.1f} ms ({1e3 * t_guess:.1f} ms with t_guess) (target 20 ms); "
           f"table load {t_load:.2f} s (built once in {build:.1f} s)")
+    # with the Coulomb term, over rho in [1e2, 1e10] (below, cold dilute states have P <= 0)
+    coul = StellarEOS(composition_from_spec("C12:0.5,O16:0.5"), coulomb=True)
+    rho_c = 10.0 ** rng.uniform(2.0, 10.0, n)
+    u_c = coul.thermo(rho_c, temp).energy
+    t_thermo = _best_of(lambda: coul.thermo(rho_c, temp), repeats=5)
+    t_state = _best_of(lambda: coul.state(rho_c, u_c), repeats=5)
+    t_guess = _best_of(lambda: coul.state(rho_c, u_c, t_guess=temp), repeats=5)
+    print(f"  with coulomb=True (rho 1e2-1e10): thermo {1e3 * t_thermo:.1f} ms, state {1e3 * t_state:.1f} ms "
+          f"({1e3 * t_guess:.1f} ms with t_guess)")
 
 
 def _implicit(name):
