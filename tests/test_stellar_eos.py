@@ -415,16 +415,19 @@ def test_coulomb_term_is_the_mean_ion_ocp(eos, eos_coulomb):
 
     assert StellarEOS(composition_from_spec(CO)).coulomb is False
     c = eos.composition
-    rho = 10.0 ** RNG.uniform(2.0, 10.0, 50)
-    temp = 10.0 ** RNG.uniform(4.0, 10.0, 50)
+    rng = np.random.default_rng(21)  # its own draws: the module's RNG depends on which tests ran
+    rho = 10.0 ** rng.uniform(2.0, 10.0, 50)
+    temp = 10.0 ** rng.uniform(4.0, 10.0, 50)
     a_e = (3.0 / (4.0 * np.pi * rho * c.ye / AMU)) ** (1.0 / 3.0)
     gamma = c.zbar ** (5.0 / 3.0) * E_CHARGE**2 / (a_e * K_BOLTZMANN * temp)
     w = np.array([ocp_energy(g)[0] for g in gamma])
     r_ion = K_BOLTZMANN / (c.abar * AMU)
     plain, coul = eos.thermo(rho, temp), eos_coulomb.thermo(rho, temp)
-    # differences of totals: round-off of the totals (1e-14) over |term| / total <= 50
-    np.testing.assert_allclose(coul.energy - plain.energy, r_ion * temp * w, rtol=1e-10)
-    np.testing.assert_allclose(coul.pressure - plain.pressure, rho * r_ion * temp * w / 3.0, rtol=1e-10)
+    # differences of totals: exact up to the round-off of the totals (~1e-14 of each; where
+    # the term is 1e-6 of the total, as in hot radiation-dominated states, that is 1e-8 of it)
+    for diff, term, total in ((coul.energy - plain.energy, r_ion * temp * w, plain.energy),
+                              (coul.pressure - plain.pressure, rho * r_ion * temp * w / 3.0, plain.pressure)):
+        assert np.all(np.abs(diff - term) <= 1e-10 * np.abs(term) + 1e-13 * np.abs(total))
     # rho 1e10, T 1e7 (Gamma ~ 1e3, x_F = p_F / m_e c ~ 17): P_C / P_e -> -1.2 (w / 0.9 Gamma)
     # (4 / 9 pi)^(1/3) alpha zbar^(2/3) (-1.66 %: Salpeter's ion-sphere value with the
     # fit's Madelung term); P_e differs from its ultra-relativistic limit by ~1 / x_F^2 = 0.4 %
@@ -448,29 +451,43 @@ def test_coulomb_term_is_the_mean_ion_ocp(eos, eos_coulomb):
         np.testing.assert_allclose(getattr(mixed, name), getattr(ref, name), rtol=tol, err_msg=name)
 
 
-def test_coulomb_eos_is_consistent_and_inverts(eos_coulomb):
+def test_coulomb_eos_is_consistent_and_inverts(eos, eos_coulomb):
     """The Coulomb term is the derivative set of one free energy: Maxwell relation, T ds =
     du, (rho, T) and (rho, u) derivatives against central differences, the T(rho, u)
-    round trip, as for the plain EOS (the same tolerances and reasons above)."""
+    round trip, as for the plain EOS (the same tolerances and reasons above).  Round-off
+    is that of the parts: at rho ~ 1e2, T ~ 1e4 the Coulomb energy cancels 95-100 % of the
+    rest (u even < 0), so the natural scales are the plain EOS's P and u."""
     e = eos_coulomb
-    rho = 10.0 ** RNG.uniform(2.0, 10.0, 60)
-    temp = 10.0 ** RNG.uniform(4.0, 10.0, 60)
+    rng = np.random.default_rng(22)
+    rho = 10.0 ** rng.uniform(2.0, 10.0, 90)
+    temp = 10.0 ** rng.uniform(4.0, 10.0, 90)
+    # away from the table's nodes: the sound speed's derivatives contain third derivatives
+    # of the interpolant, which jump at nodes (it is C^2), and a central difference that
+    # straddles a node measures the mean of the two cells (found at 1.5e-6 from a T node:
+    # 1e-5 off, in the plain EOS as much as with the Coulomb term)
+    g = e._table.grid
+    frac_d = np.mod((np.log10(rho * e.composition.ye) - g.log_d_min) * g.per_decade_d, 1.0)
+    frac_t = np.mod((np.log10(temp) - g.log_t_min) * g.per_decade_t, 1.0)
+    inside = (np.abs(frac_d - 0.5) < 0.49) & (np.abs(frac_t - 0.5) < 0.49)
+    rho, temp = rho[inside][:60], temp[inside][:60]
     s = e.thermo(rho, temp)
+    parts = eos.thermo(rho, temp)
     rhs = (s.pressure - temp * s.dp_dT) / rho**2
-    assert np.all(np.abs(s.du_drho - rhs) <= 1e-10 * s.pressure / rho**2)
-    for name, f, x, scale in (("dp_drho", lambda r: e.thermo(r, temp).pressure, rho, s.pressure / rho),
-                              ("dp_dT", lambda t: e.thermo(rho, t).pressure, temp, s.pressure / temp),
-                              ("du_drho", lambda r: e.thermo(r, temp).energy, rho, s.energy / rho),
-                              ("du_dT", lambda t: e.thermo(rho, t).energy, temp, s.energy / temp)):
+    assert np.all(np.abs(s.du_drho - rhs) <= 1e-10 * parts.pressure / rho**2)
+    for name, f, x, scale in (("dp_drho", lambda r: e.thermo(r, temp).pressure, rho, parts.pressure / rho),
+                              ("dp_dT", lambda t: e.thermo(rho, t).pressure, temp, parts.pressure / temp),
+                              ("du_drho", lambda r: e.thermo(r, temp).energy, rho, parts.energy / rho),
+                              ("du_dT", lambda t: e.thermo(rho, t).energy, temp, parts.energy / temp)):
         err = np.abs(getattr(s, name) - central(f, x))
         assert np.all(err <= 1e-6 * np.abs(central(f, x)) + 1e-7 * scale), name
-    # round trip: u to round-off, T to 1e-14 / (d ln u / d ln T)
+    # round trip: u to the round-off of its parts (measured up to 1.3e-13 of them over 100
+    # draws), hence T to that over d ln u / d ln T of the parts
     u = s.energy
     t2 = e.temperature(rho, u)
-    np.testing.assert_allclose(e.thermo(rho, t2).energy, u, rtol=2e-13)
-    assert np.all(np.abs(t2 / temp - 1.0) <= 1e-12 + 1e-13 / (s.du_dT * temp / u))
+    assert np.all(np.abs(e.thermo(rho, t2).energy - u) <= 2e-13 * parts.energy)
+    assert np.all(np.abs(t2 / temp - 1.0) <= 1e-12 + 2e-13 / (s.du_dT * temp / parts.energy))
     # (rho, u) interface where the thermal energy matters (d ln u / d ln T > 0.05)
-    keep = s.du_dT * temp / u > 0.05
+    keep = parts.du_dT * temp / parts.energy > 0.05  # the electrons' conditioning, as sph_states
     r, v = rho[keep], u[keep]
     st = e.state(r, v)
     np.testing.assert_allclose(st.pressure, s.pressure[keep], rtol=1e-10)
@@ -478,10 +495,13 @@ def test_coulomb_eos_is_consistent_and_inverts(eos_coulomb):
                               ("dp_du", lambda q: e.state(r, q).pressure, v, r),
                               ("dc_drho", lambda q: e.state(q, v).sound_speed, r, st.sound_speed / r),
                               ("dc_du", lambda q: e.state(r, q).sound_speed, v, st.sound_speed / v)):
-        ref = central(f, x)
+        # step 1e-5: truncation ~1e-10, a tenth of the round-off a 1e-6 step picks up where the
+        # pair pressure cancels (non-degenerate plasma; one state in 40 draws at 1.05x the bound
+        # with 1e-6, rho 192 g/cc, T 3.2e7 K, where the plain EOS's differences are as noisy)
+        ref = central(f, x, h=1e-5)
         assert np.all(np.abs(getattr(st, name) - ref) <= 1e-6 * np.abs(ref) + 3e-7 * scale), name
     ds_dt = central(lambda t: e.thermo(rho, t).entropy, temp)
-    assert np.all(np.abs(ds_dt - s.du_dT / temp)[keep] <= (1e-6 * s.du_dT / temp + 1e-7 * s.entropy / temp)[keep])
+    assert np.all(np.abs(ds_dt - s.du_dT / temp)[keep] <= (1e-6 * s.du_dT / temp + 1e-7 * parts.entropy / temp)[keep])
 
 
 def test_coulomb_pressure_below_zero_is_refused(eos_coulomb):
