@@ -14,8 +14,9 @@ A3 = -sqrt(3)/2 - A1 / sqrt(A2).  Per gram, with R = k / (abar m_u):
   F = R T phi,  e = R T w,  s = R (w - phi),  P = rho e / 3.
 Derivatives follow from D = G d/dG (rho d/drho G = D G / 3, T d/dT G = -D G), so they are
 exact derivatives of one free energy (thermodynamically consistent).  Not modelled: the
-solid phase (Gamma > ~175; its Madelung energy -0.8959 Gamma differs from the liquid fit's
-by ~1 %), electron screening (ion-electron terms) and mixing beyond the mean ion.
+solid phase (Gamma > ~175; the liquid fit is within 0.5 % of the Coulomb-lattice energy
+1.5 - 0.8959 Gamma + 3225 / Gamma^2 from Gamma = 200 on), electron screening (ion-electron
+terms) and mixing beyond the mean ion.
 """
 from __future__ import annotations
 

@@ -45,7 +45,7 @@ class StellarEOS:
     per pair, as pynucastro and Helmholtz.  Radiation: a T^4 / 3 (``radiation=False``
     drops it).  Coulomb (ion-ion) correction, off by default as in pynucastro's StellarEOS:
     ``coulomb=True`` adds the liquid one-component plasma of the mean ion (Potekhin &
-    Chabrier 2000; ``coulomb.py``), e.g. -1.3 % in P at the centre of a 1.2 Msun C/O white
+    Chabrier 2000; ``coulomb.py``), e.g. -1.7 % in P at the centre of a 1.2 Msun C/O white
     dwarf; where it would make P <= 0 (cold, dilute matter, which is not fully ionised)
     ``thermo`` and ``state`` raise EOSRangeError.
 

@@ -240,15 +240,21 @@ def thermo_kernel(tab, gd, gt, rho, temp, ye, rgas, arad, gcoef, s_ion0, res):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _coulomb_value(rho, temp, gcoef, rgas, mode):
+    """(value, d value / dT) of the Coulomb energy (mode 0) or pressure (mode 1)."""
+    e, e_t, p, p_t = coulomb_energy_pressure(rho, temp, gcoef, rgas)
+    if mode == 0:
+        return e, e_t
+    return p, p_t
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, gcoef, mode):
     """Energy (mode 0) or pressure (mode 1) at T node j and the fixed d (weights wx)."""
     f0 = 0.0
     f1 = 0.0
     t2 = temp * temp
-    coul = 0.0
-    if gcoef > 0.0:
-        ec, _, pc, _ = coulomb_energy_pressure(rho, temp, gcoef, rgas)
-        coul = ec if mode == 0 else pc
+    coul = _coulomb_value(rho, temp, gcoef, rgas, mode)[0] if gcoef > 0.0 else 0.0
     if mode == 0:
         for a in range(6):
             f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
@@ -258,15 +264,6 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, gcoef, mode):
         f0 += wx[0, a] * tab[i + (a % 2), j, a // 2, 0]
         f1 += wx[1, a] * tab[i + (a % 2), j, a // 2, 0]
     return d * f1 - f0 + rho * rgas * temp + arad * t2 * t2 / 3.0 + coul
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _coulomb_value(rho, temp, gcoef, rgas, mode):
-    """(value, d value / dT) of the Coulomb energy (mode 0) or pressure (mode 1)."""
-    e, e_t, p, p_t = coulomb_energy_pressure(rho, temp, gcoef, rgas)
-    if mode == 0:
-        return e, e_t
-    return p, p_t
 
 
 @njit(cache=True, inline="always", error_model="numpy")
