@@ -209,7 +209,8 @@ class ImplicitTheta:
         for rebuild in range(3):
             self._ensure_list(pos_guess, h_guess, self._skin_next * 2.0**rebuild)
             nl, jac = self._list, self._jac
-            first_list = first_list or nl  # the adaptive skin measures the motion about its centre
+            if first_list is None:
+                first_list = nl  # the adaptive skin measures the motion about its centre
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
             residual = StepResidual(self, state, dt, nl)
