@@ -18,12 +18,10 @@ groups:
     integrators:
       - integrator: explicit
       - integrator: implicit
-        fixed: {solver: newton-krylov, preconditioner: block-sgs, krylov_maxiter: 200,
+        fixed: &speed_settings {solver: newton-krylov, preconditioner: block-sgs, krylov_maxiter: 200,
                 jacobian_reuse: steps, jacobian_max_age: 2, newton_tol: 3.0e-3, krylov_forcing: eisenstat-walker,
                 regrowth_work_ratio: 1.0, skin_safety: 2.0}
         sweep: {courant_multiple: [10, 45, 100, 1000], theta: [0.5]}
       - integrator: implicit  # the same at K = 45 with theta = 0.6: damps the star's noise (2026-12-21)
-        fixed: {solver: newton-krylov, preconditioner: block-sgs, krylov_maxiter: 200,
-                jacobian_reuse: steps, jacobian_max_age: 2, newton_tol: 3.0e-3, krylov_forcing: eisenstat-walker,
-                regrowth_work_ratio: 1.0, skin_safety: 2.0}
+        fixed: *speed_settings
         sweep: {courant_multiple: [45], theta: [0.6]}
