@@ -78,8 +78,12 @@ COMMON = {
     "force_factor": Param(0.25, float, "", "factor C_f in dt_force = C_f sqrt(h/|a|)", positive=True),
     "courant_multiple": Param(1.0, float, "", "K: implicit step = K dt_Courant, stretched by up to 2 % to land on an "
                               "output time (implicit integrator only)", positive=True),
-    "theta": Param(0.5, float, "", "theta-method weight: 0.5 centred, 1 backward Euler (implicit only)",
+    "theta": Param(0.5, float, "", "theta-method weight: 0.5 centred, 1 backward Euler (implicit_scheme=theta)",
                    minimum=0.5, maximum=1.0),
+    "implicit_scheme": Param("theta", str, "", "implicit step: the theta-method, or variable-step BDF2 (second "
+                             "order and L-stable: damps modes with omega dt >> 1 within a step or two, keeps slow "
+                             "ones; started by one trapezoidal step, again after a resume)",
+                             choices=("theta", "bdf2")),
     "solver": Param("direct", str, "", "implicit linear solver: PARDISO Newton or Jacobian-free Newton-Krylov",
                     choices=("direct", "newton-krylov")),
     "preconditioner": Param("pardiso", str, "", "Newton-Krylov preconditioner: PARDISO factorisation of the "

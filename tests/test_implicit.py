@@ -45,8 +45,8 @@ WAVE_AMP = 1e-2      # v_x = A c_s sin(2 pi x): linear regime, no shocks, no vis
 WAVE_NX = 12         # 144 particles
 
 
-def _wave():
-    """Uniform lattice, rho and h consistent, c_s = 1, v_x = A sin(2 pi x); continuity +
+def _wave(amp=WAVE_AMP):
+    """Uniform lattice, rho and h consistent, c_s = 1, v_x = amp sin(2 pi x); continuity +
     pressure only, grad_h=False, so the analytic Jacobian is exact."""
     domain = Domain.periodic_box(2, -0.5, 0.5)
     axis = -0.5 + (np.arange(WAVE_NX) + 0.5) / WAVE_NX
@@ -57,17 +57,17 @@ def _wave():
     rho, h = consistent_density(pos, mass, np.full(n, ETA / WAVE_NX), kernel, ETA, domain.box_lengths(), domain.lo)
     u = np.full(n, 1.0 / (GAMMA * (GAMMA - 1.0)))  # c_s^2 = gamma (gamma - 1) u = 1
     vel = np.zeros_like(pos)
-    vel[:, 0] = WAVE_AMP * np.sin(2 * np.pi * pos[:, 0])
+    vel[:, 0] = amp * np.sin(2 * np.pi * pos[:, 0])
     physics = Physics(kernel, domain.box_lengths(), IdealGas(GAMMA), (Continuity(), PressureForce()), None,
                       grad_h=False)
     return ParticleSet(pos, vel, mass, u, rho, h), domain, physics
 
 
-def _wave_integrator(theta, newton):
+def _wave_integrator(theta, newton, scheme="theta", amp=WAVE_AMP, **kwargs):
     """Integrator whose dt is always the caller's ``dt_limit`` (K huge)."""
-    p, domain, physics = _wave()
+    p, domain, physics = _wave(amp)
     integ = ImplicitTheta(physics, domain, TimestepControl(), ETA, courant_multiple=1e6, theta=theta,
-                          newton=newton)
+                          scheme=scheme, newton=newton, **kwargs)
     state = SimState(p)
     integ.start(state)
     return integ, state
@@ -233,14 +233,20 @@ def test_reflected_start_is_taken_where_omega_dt_is_large_and_changes_no_solutio
 
 
 def test_reflected_start_keeps_positions_and_flips_velocities_by_the_theta_amplification():
+    from isfaa.integrators.implicit.schemes import StepForm, theta_form
     from isfaa.integrators.implicit.theta import _reflected
     rng = np.random.default_rng(1)
     y0 = rng.normal(size=(5, 5))
     for theta in (0.5, 0.75, 1.0):
-        y = _reflected(y0, theta, 3)
+        y = _reflected(y0, theta_form(theta, 0.3, y0[:, :3], rng.normal(size=(5, 5))))
         # r_1 = r_0 + dt [(1 - theta) v_0 + theta v_1] = r_0
         np.testing.assert_allclose((1 - theta) * y0[:, :3] + theta * y[:, :3], 0.0, atol=1e-15)
         np.testing.assert_array_equal(y[:, 3:], y0[:, 3:])
+    # any scheme: r_1 = r_0 + c_x + a v_1 = r_0 (here a BDF2-like form with known c_x)
+    form = StepForm(0.2, np.zeros((5, 5)), rng.normal(size=(5, 3)), 2)
+    y = _reflected(y0, form)
+    np.testing.assert_allclose(form.known_x + form.a * y[:, :3], 0.0, atol=1e-15)
+    np.testing.assert_array_equal(y[:, 3:], y0[:, 3:])
 
 
 def test_step_residual_evaluates_a_repeated_state_once():
@@ -321,8 +327,8 @@ def wave_reference():
 WAVE_T = 0.125       # 1/8 of the wave period (lambda = 1, c_s = 1)
 
 
-def _wave_final(theta, steps):
-    integ, state = _wave_integrator(theta, NewtonOptions(tol=1e-11, max_iter=12))
+def _wave_final(theta, steps, scheme="theta"):
+    integ, state = _wave_integrator(theta, NewtonOptions(tol=1e-11, max_iter=12), scheme)
     dt = WAVE_T / steps
     for k in range(steps):
         integ.step(state, dt if k < steps - 1 else WAVE_T - state.time)
@@ -331,20 +337,166 @@ def _wave_final(theta, steps):
     return p.vel[np.argsort(p.ids)]
 
 
-@pytest.mark.parametrize("theta, lo, hi", [(0.5, 1.6, 2.4), (1.0, 0.7, 1.3)])
-def test_order_in_dt_on_a_sound_wave(wave_reference, theta, lo, hi):
+@pytest.mark.parametrize("theta, scheme, steps, lo, hi", [(0.5, "theta", (4, 8, 16), 1.6, 2.4),
+                                                          (1.0, "theta", (4, 8, 16), 0.7, 1.3),
+                                                          (0.5, "bdf2", (8, 16, 32), 1.6, 2.4)])
+def test_order_in_dt_on_a_sound_wave(wave_reference, theta, scheme, steps, lo, hi):
     # error = max |v - v_ref| over particles at t = 0.125 for dt = T/4, T/8, T/16 (0.031 to
     # 0.0078, i.e. 2.3 to 0.6 dt_Courant).  Measured: theta=1/2: 1.8e-5, 4.4e-6, 1.1e-6
     # (slope 2.04, successive ratios 4.03, 4.19); theta=1: 4.4e-4, 2.4e-4, 1.3e-4 (slope 0.89,
     # successive ratios 1.81, 1.91 -> 2: backward Euler is still slightly pre-asymptotic at
-    # omega dt = 0.05..0.2).  Windows +-0.4 / +-0.3 around the formal orders 2 and 1.  The
+    # omega dt = 0.05..0.2).  BDF2 (a trapezoidal first step) from T/8 to T/32, since at T/4
+    # it is pre-asymptotic: 4.6e-5 (T/4), 1.44e-5, 3.98e-6, 1.00e-6 (successive ratios 3.23,
+    # 3.62, 3.98 -> 4; slope 1.93 over the three used; error constant 2/9 against the
+    # trapezoidal rule's 1/12).  Windows +-0.4 / +-0.3 around the formal orders 2 and 1.  The
     # Newton error per step is < 1e-11 (tol on the scaled residual, c_s = 1), far below the
-    # smallest error measured.
-    steps = np.array([4, 8, 16])
-    errors = [np.max(np.abs(_wave_final(theta, s) - wave_reference)) for s in steps]
+    # smallest error measured; the reference's error is <= 1/16 of the trapezoidal T/16 one.
+    steps = np.array(steps)
+    errors = [np.max(np.abs(_wave_final(theta, s, scheme) - wave_reference)) for s in steps]
     assert min(errors) > 1e3 * 1e-11
     slope = np.polyfit(np.log(WAVE_T / steps), np.log(errors), 1)[0]
     assert lo < slope < hi, (errors, slope)
+
+
+# -- BDF2 (isfaa.integrators.implicit.schemes) -------------------------------------------
+def _quadratic_motion(rng, n, dim):
+    """x(t), x'(t), y(t), y'(t) quadratic in t with random coefficients (y: n x (dim + 2))."""
+    cx, cy = rng.normal(size=(3, n, dim)), rng.normal(size=(3, n, dim + 2))
+    x = lambda t: cx[0] + cx[1] * t + cx[2] * t * t  # noqa: E731
+    dx = lambda t: cx[1] + 2 * cx[2] * t  # noqa: E731
+    y = lambda t: cy[0] + cy[1] * t + cy[2] * t * t  # noqa: E731
+    dy = lambda t: cy[1] + 2 * cy[2] * t  # noqa: E731
+    return x, dx, y, dy
+
+
+def test_bdf2_form_is_exact_for_quadratics_on_variable_steps_and_starts_trapezoidal():
+    # BDF2 on variable steps integrates every quadratic in t exactly (Hairer & Wanner II,
+    # sec. III.5): y_1 = y_0 + c w^2/(1+2w) (y_0 - y_-1) + (1+w)/(1+2w) dt y'(t_1).  Round-off
+    # only (coefficients O(1), dt O(1)): 1e-12.
+    from isfaa.integrators.implicit.schemes import BDF2_MAX_RATIO, StepHistory, bdf2_form
+    rng = np.random.default_rng(3)
+    n, dim, dt = 6, 3, 0.7
+    x, dx, y, dy = _quadratic_motion(rng, n, dim)
+    domain = Domain(np.full(dim, -10.0), np.full(dim, 10.0), np.zeros(dim, bool))
+    p0 = ParticleSet(x(0.0), dx(0.0), np.ones(n), np.ones(n), np.ones(n), np.ones(n))
+    for w in (0.5, 1.0, 2.0, 2.4):
+        prev = ParticleSet(x(-dt / w), dx(-dt / w), np.ones(n), np.ones(n), np.ones(n), np.ones(n))
+        history = StepHistory.between(prev, p0, y(-dt / w), y(0.0), dt / w, domain)
+        form = bdf2_form(dt, p0, dy(0.0), history)
+        assert form.order == 2 and form.a == pytest.approx((1 + w) / (1 + 2 * w) * dt, rel=1e-15)
+        np.testing.assert_allclose(x(0.0) + form.known_x + form.a * dx(dt), x(dt), atol=1e-12)
+        np.testing.assert_allclose(y(0.0) + form.known_y + form.a * dy(dt), y(dt), atol=1e-12)
+    # no usable history -> the trapezoidal rule (a = dt/2, c = dt/2 times the start's rates):
+    # none, a step ratio beyond zero stability (1 + sqrt 2), or other particles / another order
+    prev = ParticleSet(x(-0.2), dx(-0.2), np.ones(n), np.ones(n), np.ones(n), np.ones(n))
+    history = StepHistory.between(prev, p0, y(-0.2), y(0.0), 0.2, domain)
+    shuffled = ParticleSet(p0.pos, p0.vel, p0.mass, p0.u, p0.rho, p0.h, p0.ids[::-1].copy())
+    for form in (bdf2_form(dt, p0, dy(0.0), None),
+                 bdf2_form(BDF2_MAX_RATIO * 0.2, p0, dy(0.0), history),
+                 bdf2_form(dt, shuffled, dy(0.0), history)):
+        assert form.a == 0.5 * dt or form.a == 0.5 * BDF2_MAX_RATIO * 0.2
+        np.testing.assert_allclose(form.known_x, form.a * p0.vel, rtol=1e-15)
+        np.testing.assert_allclose(form.known_y, form.a * dy(0.0), rtol=1e-15)
+    assert bdf2_form(0.999 * BDF2_MAX_RATIO * 0.2, p0, dy(0.0), history).order == 2
+    # the history follows a reordering of the particles row by row
+    order = rng.permutation(n)
+    moved = history.permuted(order)
+    np.testing.assert_array_equal(moved.dx, history.dx[order])
+    np.testing.assert_array_equal(moved.dy, history.dy[order])
+    assert moved.matches(ParticleSet(*(a[order] for a in (p0.pos, p0.vel, p0.mass, p0.u, p0.rho, p0.h, p0.ids))))
+
+
+def test_bdf2_history_takes_the_minimum_image_across_a_periodic_boundary():
+    from isfaa.integrators.implicit.schemes import StepHistory
+    domain = Domain.periodic_box(2, -0.5, 0.5)
+    one = np.ones(1)
+    before = ParticleSet(np.array([[0.49, 0.0]]), np.zeros((1, 2)), one, one, one, one)
+    after = ParticleSet(np.array([[-0.49, 0.3]]), np.zeros((1, 2)), one, one, one, one)
+    history = StepHistory.between(before, after, np.zeros((1, 4)), np.zeros((1, 4)), 0.1, domain)
+    np.testing.assert_allclose(history.dx, [[0.02, 0.3]], atol=1e-15)
+
+
+def _wave_energy(p, rho0):
+    """Energy of the linear sound wave (c_s = 1): sum m (|v|^2 / 2 + (delta rho / rho0)^2 / 2)."""
+    return float(np.sum(p.mass * (0.5 * np.sum(p.vel ** 2, axis=1) + 0.5 * ((p.rho - rho0) / rho0) ** 2)))
+
+
+def _modal_energy(z, steps, scheme):
+    """|g_n|^2 of the mode y' = lambda y (z = lambda dt) after each step: trapezoidal, or a
+    trapezoidal first step and BDF2 at constant dt (the integrator's start)."""
+    y = [1.0 + 0j, (1 + z / 2) / (1 - z / 2)]
+    for _ in range(steps - 1):
+        if scheme == "theta":
+            y.append(y[-1] * (1 + z / 2) / (1 - z / 2))
+        else:
+            y.append((4.0 / 3.0 * y[-1] - 1.0 / 3.0 * y[-2]) / (1.0 - 2.0 * z / 3.0))
+    return np.abs(np.array(y[1:])) ** 2
+
+
+@pytest.mark.parametrize("dt", [2.0, 0.5])
+def test_bdf2_damps_a_wave_with_omega_dt_beyond_one_as_its_amplification_predicts(dt):
+    # The wave's mode, omega = 2 pi c_s / lambda = 2 pi, at omega dt = 12.6 and 3.1: the
+    # trapezoidal rule keeps its energy (|g| = 1), BDF2 (L-stable) removes it as its
+    # amplification |g|^2 per step predicts for y' = i omega y (``_modal_energy``).  Measured
+    # energy after steps 1-4 over that prediction: dt = 2: trapezoidal 0.99, 0.95, 0.90, 0.86;
+    # BDF2 0.99, 0.85, 0.95, 0.95 (of 1, 3.8e-2, 2.4e-3, 2.1e-4); dt = 0.5: trapezoidal 0.88,
+    # 0.91, 0.99, 0.86, BDF2 0.88, 0.98, 0.83, 0.96 (of 1, 0.42, 0.13, 0.051).  The
+    # differences come from the SPH wave's omega (dispersion at 12 particles per wavelength)
+    # and the energy's discrete form: within a factor 1.5 of the prediction, which separates
+    # the schemes by orders of magnitude at dt = 2 (theta = 0.6 would keep (2/3)^2 per step
+    # at omega dt >> 1).  Amplitude 1e-3: at the module's 1e-2 the wave's nonlinear part
+    # (~A^2) leaves an energy floor of ~2e-3 that BDF2's prediction passes at step 3.
+    for scheme in ("theta", "bdf2"):
+        integ, state = _wave_integrator(0.5, NewtonOptions(tol=1e-12, max_iter=12), scheme, amp=1e-3)
+        rho0 = float(np.mean(state.particles.rho))
+        w0 = _wave_energy(state.particles, rho0)
+        ratios = []
+        for _ in range(4):
+            integ.step(state, dt)
+            ratios.append(_wave_energy(state.particles, rho0) / w0)
+        predicted = _modal_energy(2j * np.pi * dt, 4, scheme)
+        assert np.all(np.asarray(ratios) / predicted > 1 / 1.5), (scheme, ratios, predicted)
+        assert np.all(np.asarray(ratios) / predicted < 1.5), (scheme, ratios, predicted)
+
+
+def test_bdf2_history_survives_a_reordering_and_a_refresh_and_restarts_with_start():
+    # Run A re-sorts the particles (Morton order patched to a random permutation) before
+    # every step; run B never does.  The BDF2 history must follow the rows: both reach the
+    # same state to the Newton tolerance (1e-11 on the scaled residual, c_s = 1), while a
+    # history left in the old order would have fallen back to trapezoidal steps (a different
+    # scheme: measured 5.2e-6 in v after these 4 steps, against the 1e-9 asserted).
+    import isfaa.integrators.implicit.theta as theta_module
+
+    def run(sort_every):
+        integ, state = _wave_integrator(0.5, NewtonOptions(tol=1e-11, max_iter=12), "bdf2", sort_every=sort_every)
+        for _ in range(4):
+            integ.step(state, 0.02)
+        p = state.particles
+        return integ, state, p.vel[np.argsort(p.ids)]
+
+    rng = np.random.default_rng(5)
+    original = theta_module.sort_particles_morton
+
+    def shuffle(p):
+        order = rng.permutation(p.n)
+        for name in ("pos", "vel", "mass", "u", "rho", "h", "ids"):
+            setattr(p, name, getattr(p, name)[order])
+        return order
+
+    theta_module.sort_particles_morton = shuffle
+    try:
+        integ, state, shuffled = run(1)
+    finally:
+        theta_module.sort_particles_morton = original
+    assert not np.array_equal(state.particles.ids, np.sort(state.particles.ids))  # really reordered
+    _, _, plain = run(0)
+    np.testing.assert_allclose(shuffled, plain, rtol=0, atol=1e-9)
+    # a refresh (particles changed by a source between steps) keeps the history: BDF2's
+    # a = 2/3 dt at a constant step; start() (a run's start, a resume) drops it: a = dt/2
+    integ.refresh(state)
+    assert integ.step_form(state, 0.02).a == pytest.approx(2.0 / 3.0 * 0.02, rel=1e-12)
+    integ.start(state)
+    assert integ.step_form(state, 0.02).a == pytest.approx(0.5 * 0.02, rel=1e-12)
 
 
 # -- runs through the runner -----------------------------------------------------------
@@ -406,6 +558,23 @@ def test_freefall_at_k1_matches_explicit(tmp_path, freefall_k1):
     assert imp.summary["energy_rel_error"] == pytest.approx(exp.summary["energy_rel_error"], rel=0.25)
 
 
+def test_freefall_bdf2_at_k1_matches_explicit_and_records_its_scheme(tmp_path):
+    # The same comparison with BDF2 (its first step trapezoidal), 17 steps each: the shells
+    # move by its time-discretisation error only, which is larger than the trapezoidal rule's
+    # (error constant 2/9 against 1/12).  Measured BDF2-explicit: shell radii -1.10e-4 to
+    # -1.11e-4 relative (trapezoidal -4.0e-5); max shell error 2.06e-3 against 2.17e-3.  The
+    # same tolerances as above (5e-4), still ~5x the measured difference.
+    rec = _run(tmp_path / "bdf2", "freefall", integrator="implicit", implicit_scheme="bdf2", courant_multiple=1.0,
+               **FREEFALL)
+    exp = _run(tmp_path / "exp", "freefall", **FREEFALL)
+    assert rec.meta["scheme"] == "implicit_bdf2"
+    si, se = rec.arrays(), exp.arrays()
+    assert np.all(si["step_order"][1:] == 2.0)
+    for shell in ("0.25", "0.5", "0.75", "edge"):
+        assert si[f"shell_{shell}_r"][-1] == pytest.approx(se[f"shell_{shell}_r"][-1], rel=5e-4)
+    assert abs(rec.summary["max_shell_error_to_0.75tc"] - exp.summary["max_shell_error_to_0.75tc"]) < 5e-4
+
+
 def test_freefall_stable_at_k1000(tmp_path):
     # K = 1000: dt would be ~10 s; the first attempts (dt = t_end = 0.45, then halves) do not
     # converge and are rejected.  Claim: it finishes, nothing is NaN, errors are recorded.
@@ -429,7 +598,8 @@ def test_freefall_stable_at_k1000(tmp_path):
                                           ("theta=1.5", "theta"), ("jacobian_reuse=x", "jacobian_reuse"),
                                           ("preconditioner=ilu", "preconditioner"),
                                           ("preconditioner=block-jacobi", "preconditioner"),
-                                          ("preconditioner=block-sgs", "preconditioner")])
+                                          ("preconditioner=block-sgs", "preconditioner"),
+                                          ("implicit_scheme=bdf3", "implicit_scheme")])
 def test_bad_solver_options_exit_2_nothing_written(tmp_path, capsys, setting, key):
     out = tmp_path / "run"
     code = main(["run", "freefall", "--set", "integrator=implicit", "--set", setting, "--out", str(out), "--quiet"])

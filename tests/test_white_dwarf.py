@@ -299,7 +299,19 @@ def test_relaxed_white_dwarf_holds_equilibrium_for_ten_dynamical_times(tmp_path)
     assert setup.data["relax"]["from_cache"] == 1.0
 
 
-def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
+WD_K100 = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
+
+
+@pytest.fixture(scope="module")
+def explicit_wd_1000(tmp_path_factory):
+    """The explicit reference run of the K = 100 comparisons (one per module)."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("ISFAA_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "model-cache"))
+        return _run_wd(tmp_path_factory.mktemp("wd1000"), "explicit", **WD_K100).summary
+
+
+@pytest.mark.parametrize("scheme", ["theta", "bdf2"])
+def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path, explicit_wd_1000, scheme):
     # 1000 particles, 3 s (~2 t_dyn): the implicit theta = 1/2 Newton-Krylov run at
     # K = 100 (dt ~ 0.75 s ~ 0.5 t_dyn, steps capped by snap_dt) against the explicit run
     # from the same relaxed star.  At N = 1000 the star itself oscillates at the ~1 %
@@ -312,10 +324,12 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path):
     # GMRES iterations per step, 24 and 240 in all (with the reflected start: the same steps,
     # 27 and 184; on the machine of 2026-12-18, 22 and 143).  Newton's limit is a physical
     # step of ~0.4-0.75 s (~0.3-0.5 t_dyn).
-    common = {"n": 1000, "t_end": 3.0, "snap_dt": 0.75}
-    ref = _run_wd(tmp_path, "explicit", **common).summary
-    rec = _run_wd(tmp_path, "implicit", **common, integrator="implicit", courant_multiple=100,
-                  solver="newton-krylov")
+    # BDF2 (2026-12-21, same settings): the same 6 steps and one cut, 22 Newton and 250 GMRES
+    # iterations (theta = 1/2 on that day: 21 and 133), rho_c 5.3057e7 against the explicit
+    # 5.3126e7, E_kin 1.2e-4, drift 2.7e-4 (theta: 1.4e-4, 1.3e-4).
+    ref = explicit_wd_1000
+    rec = _run_wd(tmp_path, "implicit", **WD_K100, integrator="implicit", courant_multiple=100,
+                  solver="newton-krylov", implicit_scheme=scheme)
     s, series = rec.summary, rec.arrays()
     assert s["rejected_steps"] <= 3
     assert np.median(series["dt"][1:]) >= 0.37  # most steps hold >= 0.375 s ~ 0.26 t_dyn

@@ -74,9 +74,9 @@ def _step_system(integ, state, dt):
     f = residual(y0)
     jac = integ._jac
     jac.zero()
-    integ.physics.add_jacobian(residual.ctx, jac, dt * integ.theta, integ.timers)
+    integ.physics.add_jacobian(residual.ctx, jac, residual.a, integ.timers)
     scale = th._scales(p0, state.eos_state, state.rates, dt).ravel()
-    return residual, f, jac.newton_matrix(dt * integ.theta), jac, y0, scale
+    return residual, f, jac.newton_matrix(residual.a), jac, y0, scale
 
 
 def started_integrator(setup, values):
@@ -246,12 +246,12 @@ def bench_newton_matrix() -> None:
         full = a
         if far == "dense":
             full = with_dense_far_field(a, state.particles, integ.physics.gravity.g_const, residual.ctx,
-                                        dt * integ.theta)
+                                        residual.a)
             if ring2:
                 c, q = residual.ctx, residual.ctx.particles
                 add_omega_second_ring(full, q.pos, q.mass, q.rho, c.eos_state.pressure, c.omega, c.grad_nbr,
                                       c.omega_derivs[1], c.offsets, c.indices, np.asarray(c.periods, dtype=float),
-                                      dt * integ.theta, q.dim + 2)
+                                      residual.a, q.dim + 2)
         row.update(_probe_errors(residual, full, y, scale, state.particles, np.random.default_rng(1)))
         matvec = fd_matvec(residual, y, f, scale)
         for label, kind in PRECONDITIONERS:

@@ -38,6 +38,14 @@ class Domain:
         """Period per axis for the minimum-image convention (0 = not periodic)."""
         return np.where(self.periodic, self.hi - self.lo, 0.0)
 
+    def displacement(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """a - b row by row, by the minimum image on periodic axes."""
+        d = a - b
+        for k in np.nonzero(self.periodic)[0]:
+            period = self.hi[k] - self.lo[k]
+            d[:, k] -= period * np.round(d[:, k] / period)
+        return d
+
     def wrap(self, pos: np.ndarray) -> None:
         """Map positions on periodic axes back into [lo, hi) in place."""
         for a in np.nonzero(self.periodic)[0]:

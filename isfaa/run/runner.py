@@ -84,7 +84,8 @@ def make_integrator(setup: SceneSetup, values: dict):
     if values["integrator"] == "implicit":
         newton = _newton_options(values)
         return ImplicitTheta(setup.physics, setup.domain, control, eta=values["eta"],
-                             courant_multiple=values["courant_multiple"], theta=values["theta"], newton=newton,
+                             courant_multiple=values["courant_multiple"], theta=values["theta"],
+                             scheme=values["implicit_scheme"], newton=newton,
                              skin=values["skin"], skin_safety=values["skin_safety"],
                              sort_every=values["sort_every"], dt_growth=values["dt_growth"],
                              cut_hold=values["cut_hold"], regrowth_work_ratio=values["regrowth_work_ratio"])
@@ -178,7 +179,8 @@ def _new_record(job: Job, setup: SceneSetup) -> RunRecord:
     physics = setup.physics
     meta = {
         "scene": job.scene.name, "isfaa_version": __version__, "integrator": job.values["integrator"],
-        "scheme": "implicit_theta" if job.values["integrator"] == "implicit" else "explicit_kdk",
+        "scheme": (f"implicit_{job.values['implicit_scheme']}" if job.values["integrator"] == "implicit"
+                   else "explicit_kdk"),
         "kernel": physics.kernel.name,
         "eos": physics.eos.name if physics.eos is not None else "none",
         "physics": ",".join(physics.names), "dim": physics.kernel.dim,

@@ -1,10 +1,13 @@
-"""Implicit theta-method for the SPH equations (seed sections 3-4).
+"""Implicit steps of the SPH equations (seed sections 3-4): theta-method or BDF2.
 
 For the unknowns y = (v, u, rho) of every particle and positions eliminated by
-r_1 = r_0 + dt [(1 - theta) v_0 + theta v_1]:
-    F(y_1) = y_1 - y_0 - dt [(1 - theta) f(x_0) + theta f(x_1)] = 0,
-theta = 1/2 the centred (trapezoidal, second-order, A-stable) scheme of the seed,
-theta = 1 backward Euler (L-stable).  Newton matrix J = I - theta dt df/dy, assembled
+r_1 = r_0 + c_x + a v_1:
+    F(y_1) = y_1 - y_0 - c_y - a f(x_1, y_1) = 0,
+with the scheme's weight a and known parts c (``schemes.py``): the theta-method
+(a = theta dt, c = (1 - theta) dt (f(y_0), v_0); theta = 1/2 the centred, trapezoidal,
+second-order, A-stable scheme of the seed, theta = 1 backward Euler) or variable-step BDF2
+(a = 2/3 dt at a constant step, c from the last step's increments; second order and
+L-stable, started by one trapezoidal step).  Newton matrix J = I - a df/dy, assembled
 from the enabled terms' analytic blocks over a neighbour list frozen for the step.
 Newton starts from y_0, or (``NewtonOptions.predictor``) from the explicit Euler
 prediction y_0 + dt f(y_0): closer for dynamical flows (Sedov at K = 20: 4x faster,
@@ -13,7 +16,8 @@ fewer cuts), farther for a star in equilibrium, where f(y_0) is mostly noise.  W
 reflected one has the smaller residual.  The reflected start is the end state of an
 oscillation with omega dt >> 1: the theta-method's amplification tends to
 -(1 - theta) / theta, so v_1 = -(1 - theta) / theta v_0 with the positions unchanged
-(u, rho at y_0).  At dt beyond the dynamical time every mode of a star in equilibrium is
+(u, rho at y_0); for any scheme, the velocities v_1 = -c_x / a that keep the positions.
+At dt beyond the dynamical time every mode of a star in equilibrium is
 such a mode.
 
 A step whose solution outran the frozen list is solved again on a list rebuilt around that
@@ -48,6 +52,7 @@ from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRec
 from ..timestep import TimestepControl, state_courant_dt
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve, scaled_norm
+from .schemes import SCHEMES, StepForm, StepHistory, bdf2_form, theta_form
 from .step_control import CutCeiling, landing_step
 
 MIN_DT_FRACTION = 1e-3  # give up when dt falls below this fraction of dt_Courant
@@ -62,6 +67,7 @@ class ImplicitTheta:
     eta: float = 1.2
     courant_multiple: float = 1.0
     theta: float = 0.5
+    scheme: str = "theta"   # "theta" | "bdf2" (schemes.py)
     newton: NewtonOptions = field(default_factory=NewtonOptions)
     skin: float = 0.1
     skin_safety: float = 0.0
@@ -75,12 +81,16 @@ class ImplicitTheta:
     def __post_init__(self) -> None:
         if not 0.5 <= self.theta <= 1.0:
             raise ValueError(f"theta must be in [0.5, 1], got {self.theta}")
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"implicit scheme must be one of {', '.join(SCHEMES)}, got '{self.scheme}'")
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
         self._ceiling = self._new_ceiling()
         self._steps_since_sort = 0
-        self._factor_key = None  # (particle order version, dt, step) of the solver's current factorisation
+        self._factor_key = None  # (particle order version, weight a, step) of the solver's current factorisation
+        self._history: StepHistory | None = None  # the last step's increments (BDF2)
+        self._last_form: StepForm | None = None   # the form of the last converged attempt
         self._steps_begun = 0    # steps begun, rejected attempts not counted (the factorisation's age)
         self._order_version = 0
         self._rebuilds_in_step = 0
@@ -101,12 +111,15 @@ class ImplicitTheta:
     def start(self, state: SimState) -> None:
         sort_particles_morton(state.particles)
         self._list = None
+        self._history = None  # a (resumed) run's first step has no previous one
         self._ensure_list(state.particles.pos, state.particles.h)
         state.rates, ctx = self._evaluate(state.particles, self._list)
         state.eos_state = ctx.eos_state
 
     def refresh(self, state: SimState) -> None:
-        """Re-evaluate the rates after the particles were changed between steps."""
+        """Re-evaluate the rates after the particles were changed between steps.  A BDF2
+        history stays: the change (e.g. an accretion load) is an operator-split jump, not
+        part of the last step's increments."""
         self._ensure_list(state.particles.pos, state.particles.h)
         state.rates, ctx = self._evaluate(state.particles, self._list, previous_temperature(state))
         state.eos_state = ctx.eos_state
@@ -159,6 +172,7 @@ class ImplicitTheta:
         if not np.isfinite(dt) or dt <= 0 or dt_limit <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant}, limit {dt_limit})")
         dt = landing_step(dt, dt_limit)  # no sliver step before the next output time
+        p_start = state.particles
         rejected, iterations, linear, result = 0, 0, 0, None
         self._rebuilds_in_step = 0
         while True:
@@ -174,13 +188,16 @@ class ImplicitTheta:
                                            f"({result.reason})")
         self._ceiling.record(dt, rejected > 0, target, work=iterations + linear)
         p = state.particles
+        if self.scheme == "bdf2":
+            self._history = StepHistory.between(p_start, p, _pack(p_start), _pack(p), dt, self.domain)
         state.time += dt
         state.step += 1
         e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
         extra = {"newton_iterations": iterations, "newton_residual": result.norms[-1],
                  "rejected_steps": rejected, "dt_cut": float(rejected > 0 or dt < target * (1 - 1e-12)),
                  "linear_iterations": linear, "list_rebuilds": self._rebuilds_in_step,
-                 "list_motion": self._list_motion[0], "list_skin": self._list_motion[1]}
+                 "list_motion": self._list_motion[0], "list_skin": self._list_motion[1],
+                 "step_order": float(self._last_form.order)}
         return StepRecord(state.time, dt, dt_courant, dt_cfl, dt_force, np.inf, p.kinetic_energy(),
                           p.internal_energy(), e_pot, p.momentum(), extra)
 
@@ -190,13 +207,23 @@ class ImplicitTheta:
             self._steps_since_sort = 0
             order = sort_particles_morton(state.particles)
             permute_rates(state, order)
+            if self._history is not None:
+                self._history = self._history.permuted(order)
             self._list = None
             self._order_version += 1
+
+    def step_form(self, state: SimState, dt: float) -> StepForm:
+        """The scheme's weight and known parts of a step of length dt from ``state``."""
+        p0, f0 = state.particles, _pack_rates(state.rates)
+        if self.scheme == "bdf2":
+            return bdf2_form(dt, p0, f0, self._history)
+        return theta_form(self.theta, dt, p0.vel, f0)
 
     def _attempt(self, state: SimState, dt: float):
         """One Newton solve of the step of length dt; on success update ``state``."""
         p0, f0 = state.particles, state.rates
-        dim, theta = p0.dim, self.theta
+        dim = p0.dim
+        form = self.step_form(state, dt)
         pos_guess = p0.pos + dt * p0.vel + 0.5 * dt * dt * f0.acc  # explicit prediction of the end state
         self.domain.wrap(pos_guess)
         h_guess = p0.h
@@ -213,13 +240,13 @@ class ImplicitTheta:
                 first_list = nl  # the adaptive skin measures the motion about its centre
             y0 = _pack(p0)
             f0v = _pack_rates(f0)
-            residual = StepResidual(self, state, dt, nl)
+            residual = StepResidual(self, state, dt, nl, form)
 
             def jacobian(y):
                 residual(y)  # the context at y: remembered where y was evaluated lately (the line search's pick)
                 jac.zero()
-                self.physics.add_jacobian(residual.ctx, jac, dt * theta, self.timers)
-                return jac.newton_system(dt * theta), jac
+                self.physics.add_jacobian(residual.ctx, jac, form.a, self.timers)
+                return jac.newton_system(form.a), jac
 
             scale = _scales(p0, state.eos_state, f0, dt)
             factorizations = self.solver.factorizations
@@ -228,13 +255,13 @@ class ImplicitTheta:
             # the reflected start competes on a rebuild pass too (measured to win there)
             candidates = [first] if start is None else [start, first]
             if self.newton.reflected_start:
-                candidates.append(_reflected(y0, theta, dim))
+                candidates.append(_reflected(y0, form))
             start = _best_start(residual, scale, candidates)
             result = newton_solve(residual, lambda y: jacobian(y.reshape(y0.shape)),
                                   start.ravel(), scale.ravel(), self.solver, self.newton,
-                                  factored=self._reusable_factor(jac, dt))
+                                  factored=self._reusable_factor(form.a))
             if self.solver.factorizations != factorizations:
-                self._factor_key = (self._order_version, dt, self._steps_begun)
+                self._factor_key = (self._order_version, form.a, self._steps_begun)
             result.iterations += spent[0]
             result.linear_iterations += spent[1]
             if not result.converged:
@@ -249,6 +276,7 @@ class ImplicitTheta:
                 motion = first_list.skin - first_list.remaining_skin(q.pos, q.h, periods)
                 self._list_motion = (motion, first_list.skin)
                 self._adapt_skin(motion)
+                self._last_form = form
                 return result
             # outran the frozen list: rebuild it around the solution, with twice the skin, and
             # restart Newton there (pairs gained at the kernel's edge, where W and grad W vanish,
@@ -270,21 +298,22 @@ class ImplicitTheta:
         if self.skin_safety > 0.0:
             self._skin_next = min(self.skin, max(SKIN_FLOOR * self.skin, self.skin_safety * motion))
 
-    def _reusable_factor(self, jac: BlockJacobian, dt: float) -> bool:
+    def _reusable_factor(self, a: float) -> bool:
         """Across steps ("steps" reuse): an older factorisation stays a usable approximate
         inverse (modified Newton; GMRES preconditioner) even after the pair list, and so the
-        pattern, changed, as long as the particle order is the same, dt is within 2x and, with
-        ``max_age`` > 0, it was made fewer than ``max_age`` steps ago."""
+        pattern, changed, as long as the particle order is the same, the Newton matrix's
+        weight a (theta dt, or 2/3 dt for BDF2) is within 2x and, with ``max_age`` > 0, it
+        was made fewer than ``max_age`` steps ago."""
         if self.newton.reuse != "steps" or self._factor_key is None:
             return False
-        order_version, old_dt, made = self._factor_key
+        order_version, old_a, made = self._factor_key
         young = self.newton.max_age == 0 or self._steps_begun - made < self.newton.max_age
-        return order_version == self._order_version and 0.5 <= dt / old_dt <= 2.0 and young
+        return order_version == self._order_version and 0.5 <= a / old_a <= 2.0 and young
 
-    def _trial(self, p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, theta_dt: float) -> ParticleSet:
+    def _trial(self, p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, a: float) -> ParticleSet:
         dim = p0.dim
         vel = y[:, :dim]
-        pos = drift0 + theta_dt * vel
+        pos = drift0 + a * vel
         self.domain.wrap(pos)
         rho = y[:, dim + 1]
         if not np.all(rho > 0):
@@ -295,8 +324,9 @@ class ImplicitTheta:
 
 
 class StepResidual:
-    """F(y) = y - y0 - dt [(1 - theta) f(x0) + theta f(x)] of the step of length dt from
-    ``state`` over the frozen pair list ``nl`` (y flat or (n, d + 2)); keeps the last
+    """F(y) = y - y0 - c_y - a f(x) of the step of length dt from ``state`` over the frozen
+    pair list ``nl`` (y flat or (n, d + 2)), x = x0 + c_x + a v, with the weight a and known
+    parts c of ``form`` (default: the integrator's ``step_form``); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
     Jacobian and the step's end read) and residual ``f``.  The last ``MEMO`` evaluations
     are returned again for the same y (so the start candidate that wins, and the solution
@@ -308,13 +338,15 @@ class StepResidual:
 
     MEMO = 2
 
-    def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList) -> None:
-        p0, f0, theta = state.particles, state.rates, integ.theta
+    def __init__(self, integ: "ImplicitTheta", state: SimState, dt: float, nl: NeighbourList,
+                 form: StepForm | None = None) -> None:
+        p0 = state.particles
+        form = integ.step_form(state, dt) if form is None else form
         self.integ, self.p0, self.nl = integ, p0, nl
-        self.theta_dt, self.t_end = dt * theta, state.time + dt
+        self.a, self.t_end = form.a, state.time + dt
         self.t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
-        self.explicit_part = _pack(p0) + dt * (1.0 - theta) * _pack_rates(f0)
-        self.drift0 = p0.pos + dt * (1.0 - theta) * p0.vel
+        self.explicit_part = _pack(p0) + form.known_y
+        self.drift0 = p0.pos + form.known_x
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.y = self.q = self.rates = self.ctx = self.f = None
         self._memo: list[tuple] = []  # (y, q, rates, ctx, f) of the last evaluations, newest last
@@ -325,11 +357,11 @@ class StepResidual:
             if final:
                 self.integ.physics.record_switch_inputs(self.ctx, self.rates, self.integ.timers)
             return self.f.copy()
-        q = self.integ._trial(self.p0, self.drift0, y, self.theta_dt)
+        q = self.integ._trial(self.p0, self.drift0, y, self.a)
         check_state(q, self.t_end)
         rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final,
                                           gravity_plan=self.gravity_plan)
-        f = (y - self.explicit_part - self.theta_dt * _pack_rates(rates)).ravel()
+        f = (y - self.explicit_part - self.a * _pack_rates(rates)).ravel()
         self._memo.append((y.copy(), q, rates, ctx, f))
         del self._memo[:-self.MEMO]
         self.y, self.q, self.rates, self.ctx, self.f = self._memo[-1]
@@ -363,11 +395,12 @@ def _best_start(residual, scale: np.ndarray, candidates: list) -> np.ndarray:
     return candidates[int(np.argmin(norms))]
 
 
-def _reflected(y0: np.ndarray, theta: float, dim: int) -> np.ndarray:
-    """Start of a mode with omega dt >> 1: v_1 = -(1 - theta) / theta v_0, which keeps
-    r_1 = r_0 + dt [(1 - theta) v_0 + theta v_1] = r_0; u and rho as at y_0."""
+def _reflected(y0: np.ndarray, form: StepForm) -> np.ndarray:
+    """Start of a mode with omega dt >> 1: the velocities v_1 = -c_x / a that keep the
+    positions, r_1 = r_0 + c_x + a v_1 = r_0 (theta-method: v_1 = -(1 - theta) / theta v_0);
+    u and rho as at y_0."""
     y = y0.copy()
-    y[:, :dim] *= -(1.0 - theta) / theta
+    y[:, :form.known_x.shape[1]] = -form.known_x / form.a
     return y
 
 
