@@ -2,7 +2,7 @@ description: >-
   Issue 4, items 1-2 at N = 1e4: the relaxed 1.2 Msun C/O white dwarf (Wendland C2, quiet
   model relax_tol 5e-6) from rest for 15 s (~10 t_dyn), explicit against implicit
   Newton-Krylov at K = 10, 45, 100 and 1000 with the settings of the recorded speed runs,
-  and K = 45 once more with theta = 0.6
+  and K = 45 once more with theta = 0.6 and with BDF2
   (block SGS refreshed every other step, newton_tol 3e-3, Eisenstat-Walker forcing, the
   neighbour-list skin adapted to the last step's motion: skin_safety 2).  One thread per run, so two runs
   share the two cores as the recorded ones did; summary.csv holds each run's
@@ -25,3 +25,6 @@ groups:
       - integrator: implicit  # the same at K = 45 with theta = 0.6: damps the star's noise (2026-12-21)
         fixed: *speed_settings
         sweep: {courant_multiple: [45], theta: [0.6]}
+      - integrator: implicit  # and with BDF2: damps the noise as theta = 0.6 does, second order (2026-12-21)
+        fixed: *speed_settings
+        sweep: {courant_multiple: [45], implicit_scheme: [bdf2]}

@@ -339,6 +339,32 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path, e
     assert np.all(series["newton_residual"][1:] < rec.parameters["newton_tol"])  # every step converged
 
 
+def test_pulse_amplitudes_read_the_oscillation_of_the_first_and_last_thirds():
+    from isfaa.scenes.white_dwarf import pulse_amplitudes
+    t = np.linspace(0.0, 15.0, 3001)  # period 1 s: each third holds five whole periods
+    steady = pulse_amplitudes(t, 1e8 * (1.0 + 0.02 * np.sin(2 * np.pi * t)))
+    assert steady["pulse_amplitude_first"] == pytest.approx(0.02, rel=1e-6)
+    assert steady["pulse_amplitude_ratio"] == pytest.approx(1.0, rel=1e-6)
+    halved = pulse_amplitudes(t, 1e8 * (1.0 + np.where(t < 10.0, 0.02, 0.01) * np.sin(2 * np.pi * t)))
+    assert halved["pulse_amplitude_last"] == pytest.approx(0.01, rel=1e-6)
+    assert halved["pulse_amplitude_ratio"] == pytest.approx(0.5, rel=1e-6)
+
+
+def test_pulse_velocity_gives_the_star_a_homologous_velocity_and_the_summary_its_amplitudes(tmp_path):
+    # unrelaxed 500-particle star (the velocity field and the bookkeeping only): at t = 0,
+    # v = pulse_velocity (x - x_com) / R with R the 1D model's radius
+    from isfaa.io.gadget import read_snapshot
+
+    v_s = 4e6
+    rec = _run_wd(tmp_path, "pulse", n=500, relax=False, pulse_velocity=v_s, t_end=0.2, snap_dt=0.2)
+    p = read_snapshot(tmp_path / "pulse" / rec.snapshots[0][2]).particles
+    com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+    np.testing.assert_allclose(p.vel, v_s * (p.pos - com) / rec.summary["model_radius"], rtol=1e-12, atol=1e-6)
+    assert rec.arrays()["e_kin"][0] == pytest.approx(0.5 * np.sum(p.mass * np.sum(p.vel ** 2, axis=1)), rel=1e-12)
+    for key in ("pulse_amplitude_first", "pulse_amplitude_last", "pulse_amplitude_ratio"):
+        assert np.isfinite(rec.summary[key]), key
+
+
 def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_path):
     # unrelaxed 500-particle star (bookkeeping only), Mdot_eff = 1e-6 x 1e11 Msun/yr, ~5e-4
     # of the layer's mass per step; a batch of 5e-3 of it loads every ~10 steps.  Budget with the

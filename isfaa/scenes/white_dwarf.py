@@ -66,6 +66,10 @@ WHITE_DWARF_PARAMS = {
                             "time", positive=True),
     "t_end": Param(15.0, float, "s", "end time (~10 dynamical times at 1.2 Msun)", positive=True),
     "snap_dt": Param(1.5, float, "s", "simulated time between snapshots", positive=True),
+    # not in MODEL_KEYS: added to the (cached) relaxed star at t = 0
+    "pulse_velocity": Param(0.0, float, "cm/s", "radial velocity v = pulse_velocity r / R (R the 1D model's "
+                            "radius) given to the star at t = 0: excites its radial pulsation, to measure how a "
+                            "scheme damps it (summary: pulse_amplitude_*); 0 = from rest"),
     # a star in equilibrium: alpha = 1 on particle noise doubles T_c in ~10 t_dyn (the thermal
     # energy is ~1e-4 of u in the degenerate core), so alpha follows the shock switch here
     "alpha_switch": Param("cullen-dehnen", str, "", "per-particle viscosity alpha: constant (none) or the "
@@ -169,6 +173,28 @@ def _star_spec(eos_name: str, composition: str, temperature: float, mass: float,
     return StarSpec(eos, temperature, model)
 
 
+def homologous_velocity(p: ParticleSet, v_surface: float, radius: float) -> np.ndarray:
+    """v = v_surface (x - x_com) / radius: a homologous expansion (v_surface > 0) or
+    contraction about the centre of mass, close to the fundamental radial mode's shape."""
+    com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+    return v_surface * (p.pos - com) / radius
+
+
+def pulse_amplitudes(t: np.ndarray, rho_c: np.ndarray) -> dict[str, float]:
+    """Half the peak-to-peak of rho_c / rho_c(0) - 1 over the first and the last third of
+    the run, and their ratio (last / first): how much of a radial pulsation survives.  Read
+    at the recorded steps, so a step of 1/10 of the period can miss a peak by up to
+    1 - cos(pi / 10) ~ 5 % of the amplitude."""
+    t = np.asarray(t, dtype=float)
+    x = np.asarray(rho_c, dtype=float) / float(rho_c[0]) - 1.0
+    span = t[-1] - t[0]
+    first = x[t <= t[0] + span / 3.0]
+    last = x[t >= t[-1] - span / 3.0]
+    a_first, a_last = 0.5 * float(np.ptp(first)), 0.5 * float(np.ptp(last))
+    return {"pulse_amplitude_first": a_first, "pulse_amplitude_last": a_last,
+            "pulse_amplitude_ratio": a_last / a_first if a_first > 0 else float("nan")}
+
+
 def central_mask(p: ParticleSet, k: int = CENTRAL_PARTICLES) -> np.ndarray:
     """Indices of the k particles nearest the centre of mass."""
     com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
@@ -192,6 +218,8 @@ class WhiteDwarf(Scene):
         domain = Domain.open(3, spec.model.radius)
         physics = make_physics(values, 3, domain, self.physics_terms, spec.eos, G_NEWTON, values["softening"])
         particles, info = self.initial_particles(values, spec, physics, domain)
+        if values["pulse_velocity"] != 0.0:
+            particles.vel = particles.vel + homologous_velocity(particles, values["pulse_velocity"], spec.model.radius)
         pairing = pairing_summary(particles.pos, particles.h)  # of the model, before any step
         return SceneSetup(particles, domain, physics, SnapshotUnits.cgs(),
                           data={"spec": spec, "relax": info, "pairing": pairing})
@@ -271,6 +299,8 @@ class WhiteDwarf(Scene):
         }
         if "T_c" in series:
             out["T_c_initial"], out["T_c_final"] = float(series["T_c"][0]), float(series["T_c"][-1])
+        if values["pulse_velocity"] != 0.0:
+            out.update(pulse_amplitudes(series["t"], series["rho_c"]))
         out.update({f"relax_{k}" if not k.startswith("relax") else k: v for k, v in setup.data["relax"].items()})
         out.update({f"{k}_initial": v for k, v in setup.data["pairing"].items()})
         out.update({f"{k}_final": v for k, v in pairing_summary(p.pos, p.h).items()})
