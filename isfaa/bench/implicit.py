@@ -163,8 +163,8 @@ def _box_integrator(p, dom, k: float, order: str = "morton", newton=None):
     p.rho, p.h = consistent_density(p.pos, p.mass, p.h, kernel, 1.2, dom.box_lengths(), dom.lo)
     phys = Physics(kernel, dom.box_lengths(), IdealGas(5 / 3),
                    (Continuity(), PressureForce(), ArtificialViscosity()))
-    integ = ImplicitTheta(phys, dom, TimestepControl(), 1.2, k, 0.5,
-                          newton or NewtonOptions(reuse="steps"), sort_every=0 if order == "random" else 20)
+    integ = ImplicitTheta(phys, dom, TimestepControl(), eta=1.2, courant_multiple=k, theta=0.5,
+                          newton=newton or NewtonOptions(reuse="steps"), sort_every=0 if order == "random" else 20)
     state = SimState(p)
     integ.start(state)
     if order == "random":

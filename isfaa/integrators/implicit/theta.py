@@ -67,7 +67,6 @@ class ImplicitTheta:
     eta: float = 1.2
     courant_multiple: float = 1.0
     theta: float = 0.5
-    scheme: str = "theta"   # "theta" | "bdf2" (schemes.py)
     newton: NewtonOptions = field(default_factory=NewtonOptions)
     skin: float = 0.1
     skin_safety: float = 0.0
@@ -75,6 +74,7 @@ class ImplicitTheta:
     dt_growth: float = 2.0
     cut_hold: int = 2
     regrowth_work_ratio: float = 0.0
+    scheme: str = "theta"   # "theta" | "bdf2" (schemes.py); a field added last keeps positional calls valid
     timers: Timers = field(default_factory=Timers)
     name: str = "implicit_theta"
 
