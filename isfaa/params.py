@@ -82,9 +82,9 @@ COMMON = {
                    minimum=0.5, maximum=1.0),
     "implicit_scheme": Param("theta", str, "", "implicit step: the theta-method, or variable-step BDF2 (second "
                              "order and L-stable: damps modes with omega dt >> 1 within a step or two, keeps slow "
-                             "ones; started by one trapezoidal step, again after a resume).  Like theta > 0.5 it "
-                             "distorts T in degenerate matter at omega dt ~ 1 (accreting white dwarf, K = 100: "
-                             "T_c x 0.74 where explicit gives x 1.31; docs/measurements.md)",
+                             "ones; started by one trapezoidal step, again after a resume or a source's change of the "
+                             "particles).  Like theta > 0.5 it distorts T in degenerate matter at omega dt ~ 1 "
+                             "(docs/measurements.md: not for thermal evolution at long steps)",
                              choices=("theta", "bdf2")),
     "solver": Param("direct", str, "", "implicit linear solver: PARDISO Newton or Jacobian-free Newton-Krylov",
                     choices=("direct", "newton-krylov")),

@@ -459,7 +459,7 @@ def test_bdf2_damps_a_wave_with_omega_dt_beyond_one_as_its_amplification_predict
         assert np.all(np.asarray(ratios) / predicted < 1.5), (scheme, ratios, predicted)
 
 
-def test_bdf2_history_survives_a_reordering_and_a_refresh_and_restarts_with_start():
+def test_bdf2_history_survives_a_reordering_and_restarts_after_a_refresh_or_start():
     # Run A re-sorts the particles (Morton order patched to a random permutation) before
     # every step; run B never does.  The BDF2 history must follow the rows: both reach the
     # same state to the Newton tolerance (1e-11 on the scaled residual, c_s = 1), while a
@@ -491,9 +491,12 @@ def test_bdf2_history_survives_a_reordering_and_a_refresh_and_restarts_with_star
     assert not np.array_equal(state.particles.ids, np.sort(state.particles.ids))  # really reordered
     _, _, plain = run(0)
     np.testing.assert_allclose(shuffled, plain, rtol=0, atol=1e-9)
-    # a refresh (particles changed by a source between steps) keeps the history: BDF2's
-    # a = 2/3 dt at a constant step; start() (a run's start, a resume) drops it: a = dt/2
+    # BDF2's a = 2/3 dt at a constant step; a refresh (particles changed by a source between
+    # steps) or start() (a run's start, a resume) drops the history: a trapezoidal step, a = dt/2
+    assert integ.step_form(state, 0.02).a == pytest.approx(2.0 / 3.0 * 0.02, rel=1e-12)
     integ.refresh(state)
+    assert integ.step_form(state, 0.02).a == pytest.approx(0.5 * 0.02, rel=1e-12)
+    integ.step(state, 0.02)
     assert integ.step_form(state, 0.02).a == pytest.approx(2.0 / 3.0 * 0.02, rel=1e-12)
     integ.start(state)
     assert integ.step_form(state, 0.02).a == pytest.approx(0.5 * 0.02, rel=1e-12)

@@ -14,8 +14,9 @@ Newton matrix I - a df/dy and the same Newton starts serve every scheme:
   amplification tends to 0 as omega dt -> infinity (theta = 1/2 keeps such a mode whole,
   theta = 0.6 keeps 2/3 of it per step), while a slow mode loses only O((omega dt)^4) per
   step.  Zero-stable while w < 1 + sqrt 2 (Grigorieff 1983, Numer. Math. 42, 359).
-  Without a usable previous step (the run's first, after a resume, a change of the
-  particles' identities, or a ratio beyond that bound) the step is trapezoidal (theta =
+  Without a usable previous step (the run's first, after a resume or a change of the
+  particles between steps such as an accretion load, a change of the particles'
+  identities, or a ratio beyond that bound) the step is trapezoidal (theta =
   1/2): second order, so the start costs no accuracy, where a backward-Euler start (order
   1, as CVODE starts) damped a sound wave with omega dt = 0.63 by 30 % in energy on its
   one step (measured, the tests' 2D wave); BDF2 damps what that step leaves from the next.

@@ -118,8 +118,11 @@ class ImplicitTheta:
 
     def refresh(self, state: SimState) -> None:
         """Re-evaluate the rates after the particles were changed between steps.  A BDF2
-        history stays: the change (e.g. an accretion load) is an operator-split jump, not
-        part of the last step's increments."""
+        history is dropped: the change (e.g. an accretion load) is a jump, and as an ODE code
+        restarts its multistep formula at a discontinuity the next step is trapezoidal
+        (kept across loads, the accreting 1000-particle star's T_c went x 0.743 over 15 s at
+        K = 100 where explicit gives x 1.308 and a restart, here theta = 1/2 throughout, x 1.217)."""
+        self._history = None
         self._ensure_list(state.particles.pos, state.particles.h)
         state.rates, ctx = self._evaluate(state.particles, self._list, previous_temperature(state))
         state.eos_state = ctx.eos_state
