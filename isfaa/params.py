@@ -86,6 +86,11 @@ COMMON = {
                              "particles).  Like theta > 0.5 it distorts T in degenerate matter at omega dt ~ 1 "
                              "(docs/measurements.md: not for thermal evolution at long steps)",
                              choices=("theta", "bdf2")),
+    "implicit_energy": Param("total", str, "", "implicit step's energy unknown: u, or its thermal part u - u_c(rho) "
+                             "(u_c: the T = 0 electrons; an EOS with a cold part only), whose steps keep the cold "
+                             "energy exact and judge Newton's tolerance against the thermal energy, so T in "
+                             "degenerate matter does not carry the step's error in u (docs/measurements.md)",
+                             choices=("total", "thermal")),
     "solver": Param("direct", str, "", "implicit linear solver: PARDISO Newton or Jacobian-free Newton-Krylov",
                     choices=("direct", "newton-krylov")),
     "preconditioner": Param("pardiso", str, "", "Newton-Krylov preconditioner: PARDISO factorisation of the "

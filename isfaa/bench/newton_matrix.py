@@ -70,12 +70,11 @@ def _step_system(integ, state, dt):
     p0 = state.particles
     integ._ensure_list(p0.pos, p0.h)
     residual = th.StepResidual(integ, state, dt, integ._list)
-    y0 = th._pack(p0).ravel()
+    y0 = residual.y0.ravel()
     f = residual(y0)
     jac = integ._jac
-    jac.zero()
-    integ.physics.add_jacobian(residual.ctx, jac, residual.a, integ.timers)
-    scale = th._scales(p0, state.eos_state, state.rates, dt).ravel()
+    residual.assemble(jac)
+    scale = th._scales(p0, state.eos_state, state.rates, dt, residual.y0).ravel()
     return residual, f, jac.newton_matrix(residual.a), jac, y0, scale
 
 

@@ -85,7 +85,7 @@ def make_integrator(setup: SceneSetup, values: dict):
         newton = _newton_options(values)
         return ImplicitTheta(setup.physics, setup.domain, control, eta=values["eta"],
                              courant_multiple=values["courant_multiple"], theta=values["theta"],
-                             scheme=values["implicit_scheme"], newton=newton,
+                             scheme=values["implicit_scheme"], energy=values["implicit_energy"], newton=newton,
                              skin=values["skin"], skin_safety=values["skin_safety"],
                              sort_every=values["sort_every"], dt_growth=values["dt_growth"],
                              cut_hold=values["cut_hold"], regrowth_work_ratio=values["regrowth_work_ratio"])

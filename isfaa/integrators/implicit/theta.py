@@ -50,6 +50,7 @@ from ...timing import Timers
 from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates,
                      previous_temperature)
 from ..timestep import TimestepControl, state_courant_dt
+from .energy import ENERGY_VARIABLES, energy_variable
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve, scaled_norm
 from .schemes import SCHEMES, StepForm, StepHistory, bdf2_form, theta_form
@@ -75,6 +76,7 @@ class ImplicitTheta:
     cut_hold: int = 2
     regrowth_work_ratio: float = 0.0
     scheme: str = "theta"   # "theta" | "bdf2" (schemes.py); a field added last keeps positional calls valid
+    energy: str = "total"   # the energy unknown: "total" u or "thermal" u - u_c(rho) (energy.py)
     timers: Timers = field(default_factory=Timers)
     name: str = "implicit_theta"
 
@@ -83,6 +85,10 @@ class ImplicitTheta:
             raise ValueError(f"theta must be in [0.5, 1], got {self.theta}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"implicit scheme must be one of {', '.join(SCHEMES)}, got '{self.scheme}'")
+        if self.energy not in ENERGY_VARIABLES:
+            raise ValueError(f"implicit energy variable must be one of {', '.join(ENERGY_VARIABLES)}, "
+                             f"got '{self.energy}'")
+        self.energy_variable(None)  # an EOS without a cold part fails here, before any step
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
@@ -192,7 +198,8 @@ class ImplicitTheta:
         self._ceiling.record(dt, rejected > 0, target, work=iterations + linear)
         p = state.particles
         if self.scheme == "bdf2":
-            self._history = StepHistory.between(p_start, p, _pack(p_start), _pack(p), dt, self.domain)
+            self._history = StepHistory.between(p_start, p, self.unknowns(p_start), self.unknowns(p), dt,
+                                                self.domain)
         state.time += dt
         state.step += 1
         e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
@@ -215,9 +222,18 @@ class ImplicitTheta:
             self._list = None
             self._order_version += 1
 
+    def energy_variable(self, p: ParticleSet | None):
+        """The energy unknown of steps from the particles ``p`` (their Y_e; ``energy.py``)."""
+        return energy_variable(self.energy, self.physics.eos, None if p is None else p.ye)
+
+    def unknowns(self, p: ParticleSet) -> np.ndarray:
+        """The step's unknowns (v, u or e, rho) at the particles ``p``, (n, d + 2)."""
+        return self.energy_variable(p).pack(_pack(p))
+
     def step_form(self, state: SimState, dt: float) -> StepForm:
         """The scheme's weight and known parts of a step of length dt from ``state``."""
-        p0, f0 = state.particles, _pack_rates(state.rates)
+        p0 = state.particles
+        f0 = self.energy_variable(p0).rates(_pack_rates(state.rates), p0.rho)
         if self.scheme == "bdf2":
             return bdf2_form(dt, p0, f0, self._history)
         return theta_form(self.theta, dt, p0.vel, f0)
@@ -241,17 +257,16 @@ class ImplicitTheta:
             nl, jac = self._list, self._jac
             if first_list is None:
                 first_list = nl  # the adaptive skin measures the motion about its centre
-            y0 = _pack(p0)
-            f0v = _pack_rates(f0)
             residual = StepResidual(self, state, dt, nl, form)
+            y0 = residual.y0
+            f0v = residual.energy.rates(_pack_rates(f0), p0.rho)
 
             def jacobian(y):
                 residual(y)  # the context at y: remembered where y was evaluated lately (the line search's pick)
-                jac.zero()
-                self.physics.add_jacobian(residual.ctx, jac, form.a, self.timers)
+                residual.assemble(jac)
                 return jac.newton_system(form.a), jac
 
-            scale = _scales(p0, state.eos_state, f0, dt)
+            scale = _scales(p0, state.eos_state, f0, dt, y0)
             factorizations = self.solver.factorizations
             first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
             # a rebuild pass keeps the old solution unless the step outran its list by far;
@@ -313,7 +328,7 @@ class ImplicitTheta:
         young = self.newton.max_age == 0 or self._steps_begun - made < self.newton.max_age
         return order_version == self._order_version and 0.5 <= a / old_a <= 2.0 and young
 
-    def _trial(self, p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, a: float) -> ParticleSet:
+    def _trial(self, p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, a: float, energy) -> ParticleSet:
         dim = p0.dim
         vel = y[:, :dim]
         pos = drift0 + a * vel
@@ -322,14 +337,15 @@ class ImplicitTheta:
         if not np.all(rho > 0):
             raise NumericalInstability("trial state with non-positive density")
         h = smoothing_length(p0.mass, rho, self.eta, dim) if self.physics.evolves_density else p0.h
-        return ParticleSet(pos, vel.copy(), p0.mass, y[:, dim].copy(), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
+        return ParticleSet(pos, vel.copy(), p0.mass, energy.energy(y), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
                            p0.ye, p0.abar)
 
 
 class StepResidual:
     """F(y) = y - y0 - c_y - a f(x) of the step of length dt from ``state`` over the frozen
     pair list ``nl`` (y flat or (n, d + 2)), x = x0 + c_x + a v, with the weight a and known
-    parts c of ``form`` (default: the integrator's ``step_form``); keeps the last
+    parts c of ``form`` (default: the integrator's ``step_form``), in the integrator's
+    unknowns (``energy``: u or its thermal part, ``energy.py``; ``y0`` at the start); keeps the last
     evaluation's unknowns ``y``, trial state ``q``, ``rates``, context ``ctx`` (what the
     Jacobian and the step's end read) and residual ``f``.  The last ``MEMO`` evaluations
     are returned again for the same y (so the start candidate that wins, and the solution
@@ -348,7 +364,9 @@ class StepResidual:
         self.integ, self.p0, self.nl = integ, p0, nl
         self.a, self.t_end = form.a, state.time + dt
         self.t_guess = previous_temperature(state)  # every trial state's T inversion starts at T(y0)
-        self.explicit_part = _pack(p0) + form.known_y
+        self.energy = integ.energy_variable(p0)
+        self.y0 = self.energy.pack(_pack(p0))
+        self.explicit_part = self.y0 + form.known_y
         self.drift0 = p0.pos + form.known_x
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.y = self.q = self.rates = self.ctx = self.f = None
@@ -360,15 +378,22 @@ class StepResidual:
             if final:
                 self.integ.physics.record_switch_inputs(self.ctx, self.rates, self.integ.timers)
             return self.f.copy()
-        q = self.integ._trial(self.p0, self.drift0, y, self.a)
+        q = self.integ._trial(self.p0, self.drift0, y, self.a, self.energy)
         check_state(q, self.t_end)
         rates, ctx = self.integ._evaluate(q, self.nl, self.t_guess, record_switch=final,
                                           gravity_plan=self.gravity_plan)
-        f = (y - self.explicit_part - self.a * _pack_rates(rates)).ravel()
+        f = (y - self.explicit_part - self.a * self.energy.rates(_pack_rates(rates), q.rho)).ravel()
         self._memo.append((y.copy(), q, rates, ctx, f))
         del self._memo[:-self.MEMO]
         self.y, self.q, self.rates, self.ctx, self.f = self._memo[-1]
         return self.f.copy()
+
+    def assemble(self, jac: BlockJacobian) -> None:
+        """Fill ``jac`` with d f / d y in the unknowns, at the last evaluation's state (the
+        Newton matrix is then ``jac.newton_system(a)``)."""
+        jac.zero()
+        self.integ.physics.add_jacobian(self.ctx, jac, self.a, self.integ.timers)
+        self.energy.transform_jacobian(jac, self.q.rho, self.rates.drho)
 
     def _recall(self, y: np.ndarray) -> bool:
         """Make a remembered evaluation at y the current one (True), if there is one."""
@@ -408,11 +433,13 @@ def _reflected(y0: np.ndarray, form: StepForm) -> np.ndarray:
 
 
 def _predictor(y0: np.ndarray, f0: np.ndarray, dt: float, dim: int) -> np.ndarray:
-    """Explicit Euler start for Newton, y0 + dt f(y0), with u and rho kept within a factor
-    2 of their start (an Euler step of a strongly implicit problem can overshoot to <= 0)."""
+    """Explicit Euler start for Newton, y0 + dt f(y0), with the energy unknown and rho kept
+    within a factor 2 of their start (an Euler step of a strongly implicit problem can
+    overshoot to <= 0; a thermal energy unknown may start <= 0 where T sits at the table's floor)."""
     y = y0 + dt * f0
     for k in (dim, dim + 1):
-        y[:, k] = np.clip(y[:, k], 0.5 * y0[:, k], 2.0 * y0[:, k])
+        half, double = 0.5 * y0[:, k], 2.0 * y0[:, k]
+        y[:, k] = np.clip(y[:, k], np.minimum(half, double), np.maximum(half, double))
     return y
 
 
@@ -424,13 +451,16 @@ def _pack_rates(r) -> np.ndarray:
     return np.column_stack([r.acc, r.du, r.drho])
 
 
-def _scales(p: ParticleSet, eos_state, f0, dt: float) -> np.ndarray:
-    """Residual scale per unknown: velocity by max(|v|, c_s, |a| dt), u and rho by their own size."""
+def _scales(p: ParticleSet, eos_state, f0, dt: float, y0: np.ndarray) -> np.ndarray:
+    """Residual scale per unknown: velocity by max(|v|, c_s, |a| dt), the energy unknown (u, or
+    its thermal part: column d of the unknowns ``y0``) and rho by their own size, the energy
+    floored at 1e-6 max |u|."""
     n, dim = p.n, p.dim
     vmax = float(np.max(np.abs(p.vel))) if n else 0.0
     if eos_state is not None:
         vmax = max(vmax, float(np.max(eos_state.sound_speed)))
     vmax = max(vmax, float(np.max(np.abs(f0.acc))) * dt, 1e-300)
     umax = float(np.max(np.abs(p.u)))
-    u_scale = np.maximum(np.abs(p.u), 1e-6 * umax) if umax > 0 else np.ones(n)
+    energy = y0[:, dim]
+    u_scale = np.maximum(np.abs(energy), 1e-6 * umax) if umax > 0 else np.ones(n)
     return np.column_stack([np.full((n, dim), vmax), u_scale, p.rho])

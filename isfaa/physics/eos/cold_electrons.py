@@ -63,3 +63,12 @@ class ColdElectronGas:
         e = _A * (8.0 * x**3 * (s - 1.0) - x * (2.0 * x * x - 3.0) * s - 3.0 * np.arcsinh(x))
         e = np.where(x < _X_SERIES, _A * x**5 * _poly(x * x, _E_SERIES), e)  # -> 3/2 P for x << 1
         return e / rho
+
+
+def cold_energy_derivatives(rho, mu_e):
+    """(u_c, du_c/drho, d^2u_c/drho^2) of the T = 0 electron gas at rho (``mu_e`` scalar or per
+    state): du_c/drho = P / rho^2 (T = 0 is an adiabat), d^2u_c/drho^2 = P' / rho^2 - 2 P / rho^3."""
+    gas = ColdElectronGas(mu_e)
+    rho = np.asarray(rho, dtype=float)
+    p, dp = gas.pressure(rho)
+    return gas.energy(rho), p / rho**2, dp / rho**2 - 2.0 * p / rho**3

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .cold_electrons import ColdElectronGas
+from .cold_electrons import ColdElectronGas, cold_energy_derivatives
 from ...units import AMU, K_BOLTZMANN
 from .base import EOSState
 
@@ -39,6 +39,10 @@ class DegenerateIdeal:
     def thermal_energy(self, temperature) -> np.ndarray:
         """Ion energy per gram at temperature T: k T / ((gamma - 1) abar m_u)."""
         return K_BOLTZMANN * np.asarray(temperature) / ((self.gamma - 1.0) * self.abar * AMU)
+
+    def cold_energy(self, rho, ye=None):
+        """(u_c, du_c/drho, d^2u_c/drho^2) of the T = 0 electrons (``ye``: 1 / mu_e per state)."""
+        return cold_energy_derivatives(rho, self.mu_e if ye is None else 1.0 / np.asarray(ye))
 
     def energy(self, rho, temperature) -> np.ndarray:
         """Specific internal energy at (rho, T)."""

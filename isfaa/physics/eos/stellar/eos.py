@@ -8,6 +8,7 @@ import numpy as np
 
 from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
 from ..base import EOSRangeError, EOSState
+from ..cold_electrons import cold_energy_derivatives
 from .composition import NUCLIDES, Composition
 from .coulomb import coupling_coefficient
 from .interp import invert_kernel, state_kernel, thermo_kernel
@@ -187,6 +188,13 @@ class StellarEOS:
         self._check_pressure(res[0], r, res[4])
         c = [res[k].reshape(shape) for k in range(7)]
         return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+
+    def cold_energy(self, rho, ye=None):
+        """(u_c, du_c/drho, d^2u_c/drho^2): the electrons' energy at T = 0 (Chandrasekhar's gas,
+        ``cold_electrons.py``; the pair energy's T -> 0 limit, rest mass excluded as here), with
+        ``ye`` per state or the composition's: the cold part of u that an implicit step's thermal
+        unknown u - u_c leaves out (``integrators/implicit/energy.py``)."""
+        return cold_energy_derivatives(rho, 1.0 / (self.composition.ye if ye is None else np.asarray(ye)))
 
     def temperature_from_pressure(self, rho, pressure):
         """T with P(rho, T) = pressure (clamped to the table's T range)."""
