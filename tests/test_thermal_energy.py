@@ -43,7 +43,7 @@ class ColdPolytropeIons:
     k: float = 0.6  # c_s^2 = 5/3 K rho^(2/3) + gamma (gamma - 1) e ~ 1 at rho ~ 1
     name: str = "cold_polytrope_ions"
 
-    def cold_energy(self, rho, ye=None):
+    def cold_energy(self, rho, ye=None, abar=None):
         rho = np.asarray(rho, dtype=float)
         p = self.k * rho ** (5.0 / 3.0)
         dp = 5.0 / 3.0 * self.k * rho ** (2.0 / 3.0)
@@ -153,6 +153,29 @@ def test_cold_energy_of_the_stellar_eos_is_its_zero_temperature_limit():
     degenerate = DegenerateIdeal(mu_e=2.0)
     np.testing.assert_allclose(degenerate.cold_energy(rho)[0], degenerate.electrons.energy(rho), rtol=1e-14)
     np.testing.assert_allclose(degenerate.cold_energy(rho, ye=np.full_like(rho, 0.5))[0], u_c, rtol=1e-12)
+
+
+def test_cold_energy_with_coulomb_takes_the_madelung_part_out_of_the_thermal_unknown():
+    # With coulomb=True u carries the OCP energy R T w(Gamma), whose Madelung part A1 Gamma R T
+    # does not depend on T and is 25-2700x the thermal energy over rho in [1e6, 1e9] g/cc, T in
+    # [1e6, 1e7] K (measured): u_c includes it, and what stays in e is the Coulomb energy's
+    # T-dependent rest, measured <= 5.3 % of the Madelung part (bound 10 %).  The derivatives by
+    # central differences as above (measured 1.8e-9, 7.3e-9).
+    from isfaa.physics.eos.stellar import StellarEOS, composition_from_spec
+    comp = composition_from_spec("C12:0.5,O16:0.5")
+    plain, coul = StellarEOS(comp, radiation=False), StellarEOS(comp, radiation=False, coulomb=True)
+    rho = np.logspace(6, 9, 7)
+    madelung = coul.cold_energy(rho)[0] - plain.cold_energy(rho)[0]
+    for temp in (1e6, 1e7):
+        t = np.full_like(rho, temp)
+        e_plain = plain.energy(rho, t) - plain.cold_energy(rho)[0]
+        e_coul = coul.energy(rho, t) - coul.cold_energy(rho)[0]
+        assert np.all(-madelung > 20 * e_plain)
+        assert np.all(np.abs(e_coul - e_plain) < 0.1 * np.abs(madelung))
+    step = 1e-4 * rho
+    c, plus, minus = coul.cold_energy(rho), coul.cold_energy(rho + step), coul.cold_energy(rho - step)
+    np.testing.assert_allclose((plus[0] - minus[0]) / (2 * step), c[1], rtol=1e-7)
+    np.testing.assert_allclose((plus[1] - minus[1]) / (2 * step), c[2], rtol=1e-7)
 
 
 def test_energy_variable_names_and_needs():

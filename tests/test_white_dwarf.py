@@ -339,6 +339,37 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path, e
     assert np.all(series["newton_residual"][1:] < rec.parameters["newton_tol"])  # every step converged
 
 
+ACCRETING_1000 = {"n": 1000, "mass": 1.2, "mdot": 1e-6, "acceleration": 1e11, "t_end": 4.5, "snap_dt": 1.5}
+
+
+def test_accreting_star_keeps_its_central_temperature_at_k100_with_the_thermal_energy_unknown(tmp_path):
+    # The accreting 1000-particle star (Mdot 1e-6 x 1e11 Msun/yr) heats by compression; at
+    # K = 100 with theta = 0.6 (damping) the implicit step's error in u, ~(delta rho / rho)^2 u
+    # per step with one sign, lands on the thermal part (~1e-4 of u at the centre) unless the
+    # unknown is that thermal part (``implicit_energy=thermal``).  Measured T_c(4.5 s) / T_c(0)
+    # (2026-12-21): explicit 1.088; theta = 0.6, K = 100: total unknown 0.771, thermal 1.092
+    # (over the 15 s campaign run: explicit 1.308, total 0.521, thermal 1.279, the thermal run
+    # within 0.035 of the explicit T_c(t) at every 1.5 s).  Tolerance 0.03 on the ratio: the
+    # thermal run's largest deviation from the explicit one over 15 s (the step's own error in
+    # e and the star's noise), ten times below the total unknown's 0.32 at 4.5 s.  rho_c(4.5 s)
+    # / rho_c(0): explicit 1.127, thermal 1.134 (every K = 100 run 1.134-1.137, whichever
+    # unknown): the K = 100 test's 1 %.  117 s with the model's relaxation, on one core.
+    from isfaa.run.runner import plan_run, run_simulation
+
+    def run(name, **sets):
+        rec = run_simulation(plan_run("wd_accretion", [{**ACCRETING_1000, **sets}], tmp_path / name, force=False),
+                             quiet=True)
+        assert rec.meta["status"] == "finished", rec.meta["status_reason"]
+        return rec.summary
+
+    explicit = run("explicit")
+    thermal = run("thermal", integrator="implicit", solver="newton-krylov", courant_multiple=100, theta=0.6,
+                  implicit_energy="thermal")
+    assert explicit["T_c_final_over_initial"] > 1.05  # the star heats: the check has something to follow
+    assert thermal["T_c_final_over_initial"] == pytest.approx(explicit["T_c_final_over_initial"], abs=0.03)
+    assert thermal["rho_c_final_over_initial"] == pytest.approx(explicit["rho_c_final_over_initial"], rel=1e-2)
+
+
 def test_pulse_amplitudes_read_the_oscillation_of_the_first_and_last_thirds():
     from isfaa.scenes.white_dwarf import pulse_amplitudes
     t = np.linspace(0.0, 15.0, 3001)  # period 1 s: each third holds five whole periods

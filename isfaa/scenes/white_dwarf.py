@@ -85,6 +85,14 @@ WHITE_DWARF_PARAMS = {
     # E_int, inside the tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES
     # per step against 3.0 / 28 at 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
     "newton_tol": replace(COMMON["newton_tol"], default=1e-5),
+    # the implicit step's energy unknown is the thermal part u - u_c(rho): in the degenerate
+    # core u is ~1e4 times the thermal energy, and with u itself as the unknown the step's
+    # error in u (and Newton's tolerance, relative to u) fell on T: the accreting 1000-particle
+    # star at K = 100 over 15 s gave T_c x 1.217 (theta = 1/2) and x 0.521 (theta = 0.6)
+    # against the explicit x 1.308, with the thermal unknown x 1.303 and x 1.279 (K = 1000:
+    # x 1.305), for 8 % less work; the quiet 1e4 star at K = 45 (BDF2) costs 5.5 % more
+    # (629 against 596 Newton + GMRES iterations; docs/measurements.md)
+    "implicit_energy": replace(COMMON["implicit_energy"], default="thermal"),
     # a star at rest in equilibrium has a small residual at the start of every step: at
     # newton_tol 1e-2 the 1e4 star ran 80 K = 45 steps at 0 iterations and never moved
     # (E_kin exactly 0, rho_c exactly constant); one iteration a step rules that out (at the

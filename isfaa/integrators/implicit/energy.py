@@ -15,7 +15,8 @@ Jacobian in them
 L: row e of block row i minus g_i times its row rho; M: column rho of block column j plus
 g_j times its column u (u = e + u_c(rho) at fixed e).  The Newton tolerance on e is then
 relative to e itself, not to u.  The EOS supplies u_c (``cold_energy``: the T = 0 electron
-gas of Chandrasekhar, with each particle's Y_e).
+gas of Chandrasekhar with each particle's Y_e, plus the Coulomb energy's Madelung part where
+the EOS has one).
 """
 from __future__ import annotations
 
@@ -75,9 +76,9 @@ class ThermalEnergy:
         _thermal_blocks(jac.blocks, jac.slot_start, jac.block_col, jac.diag_slot, g, dg * f_rho)
 
 
-def energy_variable(kind: str, eos, ye: np.ndarray | None):
+def energy_variable(kind: str, eos, ye: np.ndarray | None = None, abar: np.ndarray | None = None):
     """The unknown ``kind`` ("total" or "thermal") for particles of electron fractions ``ye``
-    (None: the EOS's own composition)."""
+    and mean mass numbers ``abar`` (None: the EOS's own composition)."""
     if kind == "total":
         return TotalEnergy()
     if kind != "thermal":
@@ -85,7 +86,7 @@ def energy_variable(kind: str, eos, ye: np.ndarray | None):
     if not hasattr(eos, "cold_energy"):
         raise ValueError(f"implicit_energy=thermal needs an EOS with a cold part (stellar, degenerate_ideal), "
                          f"not '{getattr(eos, 'name', eos)}'")
-    return ThermalEnergy(lambda rho: eos.cold_energy(rho, ye))
+    return ThermalEnergy(lambda rho: eos.cold_energy(rho, ye, abar))
 
 
 @nb.njit(cache=True)

@@ -224,7 +224,8 @@ class ImplicitTheta:
 
     def energy_variable(self, p: ParticleSet | None):
         """The energy unknown of steps from the particles ``p`` (their Y_e; ``energy.py``)."""
-        return energy_variable(self.energy, self.physics.eos, None if p is None else p.ye)
+        return energy_variable(self.energy, self.physics.eos, None if p is None else p.ye,
+                               None if p is None else p.abar)
 
     def unknowns(self, p: ParticleSet) -> np.ndarray:
         """The step's unknowns (v, u or e, rho) at the particles ``p``, (n, d + 2)."""

@@ -40,8 +40,9 @@ class DegenerateIdeal:
         """Ion energy per gram at temperature T: k T / ((gamma - 1) abar m_u)."""
         return K_BOLTZMANN * np.asarray(temperature) / ((self.gamma - 1.0) * self.abar * AMU)
 
-    def cold_energy(self, rho, ye=None):
-        """(u_c, du_c/drho, d^2u_c/drho^2) of the T = 0 electrons (``ye``: 1 / mu_e per state)."""
+    def cold_energy(self, rho, ye=None, abar=None):
+        """(u_c, du_c/drho, d^2u_c/drho^2) of the T = 0 electrons (``ye``: 1 / mu_e per state;
+        the ions carry no cold energy, ``abar`` is not needed)."""
         return cold_energy_derivatives(rho, self.mu_e if ye is None else 1.0 / np.asarray(ye))
 
     def energy(self, rho, temperature) -> np.ndarray:

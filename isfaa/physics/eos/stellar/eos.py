@@ -10,7 +10,7 @@ from ....units import A_RADIATION, AMU, H_PLANCK, K_BOLTZMANN
 from ..base import EOSRangeError, EOSState
 from ..cold_electrons import cold_energy_derivatives
 from .composition import NUCLIDES, Composition
-from .coulomb import coupling_coefficient
+from .coulomb import A1, coupling_coefficient
 from .interp import invert_kernel, state_kernel, thermo_kernel
 from .table import HelmTable, TableGrid, load_table
 
@@ -189,12 +189,21 @@ class StellarEOS:
         c = [res[k].reshape(shape) for k in range(7)]
         return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
 
-    def cold_energy(self, rho, ye=None):
+    def cold_energy(self, rho, ye=None, abar=None):
         """(u_c, du_c/drho, d^2u_c/drho^2): the electrons' energy at T = 0 (Chandrasekhar's gas,
         ``cold_electrons.py``; the pair energy's T -> 0 limit, rest mass excluded as here), with
-        ``ye`` per state or the composition's: the cold part of u that an implicit step's thermal
-        unknown u - u_c leaves out (``integrators/implicit/energy.py``)."""
-        return cold_energy_derivatives(rho, 1.0 / (self.composition.ye if ye is None else np.asarray(ye)))
+        ``coulomb=True`` plus the Coulomb energy's T-independent Madelung part A1 Gamma R T =
+        A1 g R rho^(1/3) (``coulomb.py``); ``ye``, ``abar`` per state or the composition's.  The
+        cold part of u that an implicit step's thermal unknown u - u_c leaves out
+        (``integrators/implicit/energy.py``)."""
+        ye = self.composition.ye if ye is None else np.asarray(ye)
+        u, g, dg = cold_energy_derivatives(rho, 1.0 / ye)
+        if self.coulomb:
+            abar = self.composition.abar if abar is None else np.asarray(abar)
+            rho = np.asarray(rho, dtype=float)
+            madelung = A1 * coupling_coefficient(ye, abar) * K_BOLTZMANN / (abar * AMU) * np.cbrt(rho)
+            u, g, dg = u + madelung, g + madelung / (3.0 * rho), dg - 2.0 * madelung / (9.0 * rho**2)
+        return u, g, dg
 
     def temperature_from_pressure(self, rho, pressure):
         """T with P(rho, T) = pressure (clamped to the table's T range)."""
