@@ -83,8 +83,8 @@ COMMON = {
     "implicit_scheme": Param("theta", str, "", "implicit step: the theta-method, or variable-step BDF2 (second "
                              "order and L-stable: damps modes with omega dt >> 1 within a step or two, keeps slow "
                              "ones; started by one trapezoidal step, again after a resume or a source's change of the "
-                             "particles).  Like theta > 0.5 it distorts T in degenerate matter at omega dt ~ 1 "
-                             "(docs/measurements.md: not for thermal evolution at long steps)",
+                             "particles).  Like theta > 0.5 it distorted T in degenerate matter at omega dt ~ 1 "
+                             "with implicit_energy=total (docs/measurements.md)",
                              choices=("theta", "bdf2")),
     "implicit_energy": Param("total", str, "", "implicit step's energy unknown: u, or its thermal part u - u_c(rho) "
                              "(u_c: the T = 0 electrons; an EOS with a cold part only), whose steps keep the cold "

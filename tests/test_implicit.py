@@ -602,7 +602,9 @@ def test_freefall_stable_at_k1000(tmp_path):
                                           ("preconditioner=ilu", "preconditioner"),
                                           ("preconditioner=block-jacobi", "preconditioner"),
                                           ("preconditioner=block-sgs", "preconditioner"),
-                                          ("implicit_scheme=bdf3", "implicit_scheme")])
+                                          ("implicit_scheme=bdf3", "implicit_scheme"),
+                                          ("implicit_energy=entropy", "implicit_energy"),
+                                          ("implicit_energy=thermal", "implicit_energy")])  # no cold part
 def test_bad_solver_options_exit_2_nothing_written(tmp_path, capsys, setting, key):
     out = tmp_path / "run"
     code = main(["run", "freefall", "--set", "integrator=implicit", "--set", setting, "--out", str(out), "--quiet"])

@@ -22,7 +22,7 @@ from .plan import Run
 LEAD = ["run", "group", "scene"]
 STATUS = ["status", "status_step", "status_time", "status_reason", "isfaa_version", "n_particles"]
 CENTRAL = ("rho_c", "T_c")  # time-series columns of the white-dwarf scenes, where present
-IMPLICIT_SETTINGS = ("courant_multiple", "theta", "implicit_scheme")  # always columns (empty for explicit runs)
+IMPLICIT_SETTINGS = ("courant_multiple", "theta", "implicit_scheme", "implicit_energy")  # always columns (empty for explicit runs)
 
 
 def run_row(run: Run, run_dir: Path) -> dict[str, Any]:
@@ -31,7 +31,7 @@ def run_row(run: Run, run_dir: Path) -> dict[str, Any]:
     row: dict[str, Any] = {"run": run.path, "group": run.group, "scene": run.scene,
                            **{k: rec.parameters[k] for k in run.swept}}
     for key in IMPLICIT_SETTINGS:
-        # .get: runs recorded before a setting existed (implicit_scheme: before 2026-12-21) leave it empty
+        # .get: runs recorded before a setting existed (implicit_scheme, implicit_energy: before 2026-12-21) leave it empty
         row.setdefault(key, rec.parameters.get(key) if rec.parameters["integrator"] == "implicit" else None)
     row.update({k: rec.meta.get(k, "") for k in STATUS})
     row.update(rec.summary)

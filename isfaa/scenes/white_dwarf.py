@@ -90,8 +90,9 @@ WHITE_DWARF_PARAMS = {
     # error in u (and Newton's tolerance, relative to u) fell on T: the accreting 1000-particle
     # star at K = 100 over 15 s gave T_c x 1.217 (theta = 1/2) and x 0.521 (theta = 0.6)
     # against the explicit x 1.308, with the thermal unknown x 1.303 and x 1.279 (K = 1000:
-    # x 1.305), for 8 % less work; the quiet 1e4 star at K = 45 (BDF2) costs 5.5 % more
-    # (629 against 596 Newton + GMRES iterations; docs/measurements.md)
+    # x 1.305), at about the same work (1040 / 1133 Newton + GMRES iterations at theta = 1/2,
+    # 1060 / 1028 at 0.6); the quiet 1e4 star at K = 45 (BDF2) 629 / 596, the pulsating one
+    # 621 / 641 (docs/measurements.md)
     "implicit_energy": replace(COMMON["implicit_energy"], default="thermal"),
     # a star at rest in equilibrium has a small residual at the start of every step: at
     # newton_tol 1e-2 the 1e4 star ran 80 K = 45 steps at 0 iterations and never moved

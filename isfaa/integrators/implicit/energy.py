@@ -84,8 +84,9 @@ def energy_variable(kind: str, eos, ye: np.ndarray | None = None, abar: np.ndarr
     if kind != "thermal":
         raise ValueError(f"implicit energy variable must be one of {', '.join(ENERGY_VARIABLES)}, got '{kind}'")
     if not hasattr(eos, "cold_energy"):
-        raise ValueError(f"implicit_energy=thermal needs an EOS with a cold part (stellar, degenerate_ideal), "
-                         f"not '{getattr(eos, 'name', eos)}'")
+        name = "none" if eos is None else getattr(eos, "name", type(eos).__name__)
+        raise ValueError(f"parameter 'implicit_energy' = 'thermal' needs an EOS with a cold part (stellar, "
+                         f"degenerate_ideal); this scene's EOS is '{name}': use implicit_energy=total")
     return ThermalEnergy(lambda rho: eos.cold_energy(rho, ye, abar))
 
 
