@@ -80,7 +80,8 @@ WHITE_DWARF_PARAMS = {
     "newton_predictor": Param(False, bool, "", "start Newton from the explicit Euler prediction "
                               "y0 + dt f(y0) (else from y0)"),
     # a star in equilibrium carries velocity noise ~3e-3 c_s (E_kin ~ 1e-5 |E_grav|), so a
-    # residual of 1e-7 c_s is wasted work: at 1e-5 each step's residual in u is <= 1e-5 u,
+    # residual of 1e-7 c_s is wasted work: at 1e-5 each step's residual in u is <= 1e-5 u (in
+    # the thermal energy with implicit_energy=thermal, below: <= 1e-5 of it),
     # and even if such errors added up over 100 steps the energy drift would stay at 1e-3
     # E_int, inside the tolerance.  N = 2000, K = 50, 15 s: 2.4 Newton / 21 GMRES
     # per step against 3.0 / 28 at 1e-7, rho_c, E_kin and drift unchanged (docs/measurements.md)
