@@ -1,7 +1,7 @@
 """Implicit steps of the SPH equations (seed sections 3-4): theta-method or BDF2.
 
-For the unknowns y = (v, u, rho) of every particle and positions eliminated by
-r_1 = r_0 + c_x + a v_1:
+For the unknowns y = (v, u, rho) of every particle (u, or its thermal part u - u_c(rho)
+with ``energy="thermal"``: ``energy.py``) and positions eliminated by r_1 = r_0 + c_x + a v_1:
     F(y_1) = y_1 - y_0 - c_y - a f(x_1, y_1) = 0,
 with the scheme's weight a and known parts c (``schemes.py``): the theta-method
 (a = theta dt, c = (1 - theta) dt (f(y_0), v_0); theta = 1/2 the centred, trapezoidal,
