@@ -19,11 +19,8 @@ import pytest
 from isfaa.integrators import SimState, TimestepControl
 from isfaa.integrators.implicit import ImplicitTheta, NewtonOptions
 from isfaa.integrators.implicit.energy import ThermalEnergy, TotalEnergy, energy_variable
-from isfaa.kernels import get_kernel
 from isfaa.neighbours import build_neighbour_list
-from isfaa.particles.particle_set import Domain, ParticleSet
 from isfaa.physics.assembly import Physics
-from isfaa.physics.density import consistent_density
 from isfaa.physics.eos import IdealGas
 from isfaa.physics.eos.base import EOSState
 from isfaa.physics.jacobian import BlockJacobian
@@ -31,6 +28,7 @@ from isfaa.physics.terms import Continuity, PressureForce
 from isfaa.timing import Timers
 
 sys.path.insert(0, str(Path(__file__).parent))
+from test_implicit import ETA as WAVE_ETA  # noqa: E402
 from test_jacobian import COLUMN_RTOL, DXDV, ETA, STEP_RHO, STEP_V, _column_errors, _particles  # noqa: E402
 
 GAMMA = 5.0 / 3.0
@@ -190,24 +188,14 @@ def test_energy_variable_names_and_needs():
 
 
 # -- what it is for: a damped scheme's steps in adiabatic degenerate matter -----------------
-WAVE_NX = 12
-
-
 def _degenerate_wave(amp):
-    """Periodic 2D box, rho ~ 1, c_s ~ 1 (cold part), thermal part 1e-3 of u, v_x = amp sin 2 pi x."""
-    domain = Domain.periodic_box(2, -0.5, 0.5)
-    axis = -0.5 + (np.arange(WAVE_NX) + 0.5) / WAVE_NX
-    pos = np.stack([g.ravel() for g in np.meshgrid(axis, axis, indexing="ij")], 1)
-    n = len(pos)
-    mass = np.full(n, 1.0 / n)
-    kernel = get_kernel("cubic_spline", 2)
-    rho, h = consistent_density(pos, mass, np.full(n, ETA / WAVE_NX), kernel, ETA, domain.box_lengths(), domain.lo)
+    """test_implicit.py's periodic 2D sound-wave lattice (rho = 1, 144 particles, v_x = amp
+    sin 2 pi x) in the model degenerate gas: c_s ~ 1 (its cold part), thermal part 1e-3 of u."""
+    from test_implicit import _wave
+    p, domain, ideal = _wave(amp)
     eos = ColdPolytropeIons()
-    u = eos.cold_energy(rho)[0] * (1.0 + 1e-3)
-    vel = np.zeros_like(pos)
-    vel[:, 0] = amp * np.sin(2 * np.pi * pos[:, 0])
-    physics = Physics(kernel, domain.box_lengths(), eos, (Continuity(), PressureForce()), None, grad_h=False)
-    return ParticleSet(pos, vel, mass, u, rho, h), domain, physics
+    p.u[:] = eos.cold_energy(p.rho)[0] * (1.0 + 1e-3)
+    return p, domain, Physics(ideal.kernel, ideal.periods, eos, ideal.pair_terms, None, grad_h=False)
 
 
 def _ion_entropy(p, eos):
@@ -220,9 +208,9 @@ def test_implicit_steps_keep_the_entropy_of_degenerate_matter_with_the_thermal_u
     # viscosity, so every particle's ion entropy s = e / rho^(2/3) is constant in the exact
     # flow.  A step's error in its energy unknown is a fraction of that unknown: with the
     # total unknown it lands on e, 1e-3 of u, with the thermal one it is a fraction of e.
-    # Measured max |s / s_0 - 1| after the 8 steps (amplitude 1e-2; 3e-2 in brackets):
-    # theta = 0.6 total 2.1e-3 (1.9e-2), thermal 2.1e-6 (1.9e-5); BDF2 total 1.7e-3 (1.6e-2),
-    # thermal 1.7e-6 (1.6e-5); trapezoidal total 6.3e-4 (7.1e-3), thermal 6.3e-7 (7.1e-6):
+    # Measured max |s / s_0 - 1| after the 8 steps (amplitude 1e-2): theta = 0.6 total
+    # 2.1e-3, thermal 2.1e-6; BDF2 total 1.7e-3, thermal 1.7e-6; trapezoidal total 5.4e-4,
+    # thermal 5.3e-7:
     # the ratio is u / e = 1000 in every case.  Bounds: thermal below 1e-4, the size of the
     # wave's nonlinear part amp^2 (50x the measurement), and the total unknown's drift over
     # 300 times the thermal one's.
@@ -230,7 +218,7 @@ def test_implicit_steps_keep_the_entropy_of_degenerate_matter_with_the_thermal_u
     for energy in ("total", "thermal"):
         p, domain, physics = _degenerate_wave(1e-2)
         s0 = _ion_entropy(p, physics.eos)
-        integ = ImplicitTheta(physics, domain, TimestepControl(), ETA, courant_multiple=1e6, theta=theta,
+        integ = ImplicitTheta(physics, domain, TimestepControl(), WAVE_ETA, courant_multiple=1e6, theta=theta,
                               scheme=scheme, newton=NewtonOptions(tol=1e-11, max_iter=12), energy=energy)
         state = SimState(p)
         integ.start(state)
