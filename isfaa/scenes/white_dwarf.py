@@ -104,6 +104,20 @@ WHITE_DWARF_PARAMS = {
     # simulated second is undone (N = 2000, K = 1000: 39 % less work at newton_tol 1e-4,
     # 21 % at 1e-7)
     "regrowth_work_ratio": replace(COMMON["regrowth_work_ratio"], default=1.0),
+    # the implicit solver of the wd_speed campaign (measured there on the 1e4 star, 2026-12-20/21:
+    # 3-4x the explicit speed at K = 45): Newton-Krylov, block-SGS preconditioner kept for two
+    # steps, Eisenstat-Walker forcing, up to 200 GMRES iterations, the adaptive list skin.
+    # With the common defaults (PARDISO factorised at every Newton iteration) the accreting
+    # 1000-particle star at K = 100 took 360 s, 325 s of it in PARDISO, against 34 s with these
+    # (T_c x 1.303 and x 1.304, rho_c x 1.434 and x 1.425; explicit 1.308, 1.420, 45.6 s;
+    # docs/measurements.md).  newton_tol stays 1e-5: at 3e-3 rho_c ended 2.3 % off explicit.
+    "solver": replace(COMMON["solver"], default="newton-krylov"),
+    "preconditioner": replace(COMMON["preconditioner"], default="block-sgs"),
+    "krylov_maxiter": replace(COMMON["krylov_maxiter"], default=200),
+    "krylov_forcing": replace(COMMON["krylov_forcing"], default="eisenstat-walker"),
+    "jacobian_reuse": replace(COMMON["jacobian_reuse"], default="steps"),
+    "jacobian_max_age": replace(COMMON["jacobian_max_age"], default=2),
+    "skin_safety": replace(COMMON["skin_safety"], default=2.0),
     # no reflected start (newton_reflected_start, the common default False): with the 2-norm
     # merit and newton_tol 1e-3 it cost more than its one residual a step saved at every K
     # measured (2026-12-19, N = 1e4, quiet Wendland star, 15 s; Newton + GMRES iterations
