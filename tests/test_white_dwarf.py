@@ -327,6 +327,10 @@ def test_implicit_newton_krylov_white_dwarf_at_k100_matches_explicit(tmp_path, e
     # BDF2 (2026-12-21, same settings): the same 6 steps and one cut, 22 Newton and 250 GMRES
     # iterations (theta = 1/2 on that day: 21 and 133), rho_c 5.3057e7 against the explicit
     # 5.3126e7, E_kin 1.2e-4, drift 2.7e-4 (theta: 1.4e-4, 1.3e-4).
+    # With the scene's defaults of 2026-12-21 (fifth session: the thermal energy unknown, the
+    # block-SGS Newton-Krylov solver kept two steps): 4 steps of 0.75 s (64-69 dt_Courant), no
+    # cut; theta 26 Newton and 210 GMRES iterations, rho_c 5.3054e7, E_kin 1.3e-4, drift
+    # 1.3e-4; BDF2 30 and 320, rho_c 5.2953e7, 1.2e-4, 2.7e-4 (explicit 5.3126e7).
     ref = explicit_wd_1000
     rec = _run_wd(tmp_path, "implicit", **WD_K100, integrator="implicit", courant_multiple=100,
                   solver="newton-krylov", implicit_scheme=scheme)
