@@ -50,7 +50,7 @@ from ...timing import Timers
 from ..state import (ConvergenceFailure, NumericalInstability, SimState, StepRecord, check_state, permute_rates,
                      previous_temperature)
 from ..timestep import TimestepControl, state_courant_dt
-from .energy import ENERGY_VARIABLES, energy_variable
+from .energy import energy_variable
 from .linear import make_linear_solver
 from .newton import NewtonOptions, newton_solve, scaled_norm
 from .schemes import SCHEMES, StepForm, StepHistory, bdf2_form, theta_form
@@ -85,10 +85,7 @@ class ImplicitTheta:
             raise ValueError(f"theta must be in [0.5, 1], got {self.theta}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"implicit scheme must be one of {', '.join(SCHEMES)}, got '{self.scheme}'")
-        if self.energy not in ENERGY_VARIABLES:
-            raise ValueError(f"implicit energy variable must be one of {', '.join(ENERGY_VARIABLES)}, "
-                             f"got '{self.energy}'")
-        self.energy_variable(None)  # an EOS without a cold part fails here, before any step
+        self.energy_variable(None)  # an unknown name, or an EOS without a cold part, fails here
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, self.physics.kernel.dim + 2)
         self._list: NeighbourList | None = None
         self._jac: BlockJacobian | None = None
@@ -260,7 +257,6 @@ class ImplicitTheta:
                 first_list = nl  # the adaptive skin measures the motion about its centre
             residual = StepResidual(self, state, dt, nl, form)
             y0 = residual.y0
-            f0v = residual.energy.rates(_pack_rates(f0), p0.rho)
 
             def jacobian(y):
                 residual(y)  # the context at y: remembered where y was evaluated lately (the line search's pick)
@@ -269,7 +265,9 @@ class ImplicitTheta:
 
             scale = _scales(p0, state.eos_state, f0, dt, y0)
             factorizations = self.solver.factorizations
-            first = _predictor(y0, f0v, dt, dim) if self.newton.predictor else y0
+            # the start rates in the unknowns, packed again only for the predictor (the form holds them mixed in)
+            first = (_predictor(y0, residual.energy.rates(_pack_rates(f0), p0.rho), dt, dim)
+                     if self.newton.predictor else y0)
             # a rebuild pass keeps the old solution unless the step outran its list by far;
             # the reflected start competes on a rebuild pass too (measured to win there)
             candidates = [first] if start is None else [start, first]
