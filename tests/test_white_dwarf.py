@@ -442,6 +442,54 @@ def test_batched_accretion_closes_the_budget_at_every_snapshot_and_resumes(tmp_p
     np.testing.assert_array_equal(snaps[-1].particles.abar, last["MeanMassNumber"])
 
 
+def test_chandrasekhar_mass_of_the_cold_electron_gas():
+    # M_Ch = 1.4563 Msun for mu_e = 2 (GUIDE section 4); the n = 3 polytrope's K scales as
+    # mu_e^(-4/3), so M_Ch as mu_e^-2 (Chandrasekhar 1939: 5.83 / mu_e^2 Msun)
+    from isfaa.physics.eos.cold_electrons import chandrasekhar_mass
+    assert chandrasekhar_mass(2.0) / M_SUN == pytest.approx(1.4563, rel=1e-4)
+    assert chandrasekhar_mass(56.0 / 26.0) / M_SUN == pytest.approx(1.4563 * (2.0 * 26.0 / 56.0) ** 2, rel=1e-4)
+    # the 1D cold models stay below it: 1.45 Msun exists (rho_c ~ 1e10 g/cc), 1.47 does not (above)
+    assert model_of_mass(ColdElectronGas(2.0).pressure, 1.45 * M_SUN).rho_c > 3e9
+
+
+def _stopped_accretion(tmp_path, name, **sets):
+    """Unrelaxed 500-particle 1.2 Msun star (bookkeeping only) under Mdot_eff = 1e-4 x 1e11
+    Msun/yr = 0.317 Msun/s, which takes it to M_Ch = 1.4563 Msun at t = 0.81 s."""
+    from isfaa.run.runner import plan_run, run_simulation
+
+    base = {"n": 500, "relax": False, "mdot": 1e-4, "t_end": 2.0, "snap_dt": 0.5}
+    rec = run_simulation(plan_run("wd_accretion", [{**base, **sets}], tmp_path / name, force=False), quiet=True)
+    assert rec.meta["status"] == "finished"
+    return rec
+
+
+def test_accretion_stops_at_the_chandrasekhar_mass_with_a_last_snapshot_there(tmp_path):
+    from isfaa.io.gadget import read_snapshot
+    from isfaa.physics.eos.cold_electrons import chandrasekhar_mass
+    from isfaa.units import YEAR
+
+    rec = _stopped_accretion(tmp_path, "mch")
+    series = rec.arrays()
+    rate = 1e-4 * 1e11 * M_SUN / YEAR
+    m0 = series["mass"][0]
+    t_ch = (chandrasekhar_mass(2.0) - m0) / rate  # C/O and He: mu_e = 2 throughout
+    t = series["t"]
+    assert t[-2] < t_ch <= t[-1] < rec.parameters["t_end"]  # the first step past M_Ch ends the run
+    assert "Chandrasekhar" in rec.meta["status_reason"] and rec.meta["status_time"] == t[-1]
+    index, t_snap, name = rec.snapshots[-1]
+    assert t_snap == t[-1] and index == 2  # snapshots at 0, 0.5 and the stop
+    last = read_snapshot(tmp_path / "mch" / name)
+    assert last.particles.mass.sum() == pytest.approx(m0 + rate * t[-1], rel=1e-13)  # nothing left pending
+
+
+def test_accretion_stops_at_a_central_temperature(tmp_path):
+    # the compressed unrelaxed star heats from 1e7 K to ~2.1e7 K by t = 0.8 s
+    rec = _stopped_accretion(tmp_path, "tc", stop_at_chandrasekhar=False, stop_central_temperature=1.5e7)
+    tc = rec.arrays()["T_c"]
+    assert tc[-2] < 1.5e7 <= tc[-1] and "stop_central_temperature" in rec.meta["status_reason"]
+    assert rec.summary["T_c_final"] == tc[-1]  # a stopped run has its full summary
+
+
 def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
     """A star that goes unstable during relaxation (measured: grad_h=false loses a surface
     particle's internal energy at N = 2000) gets a one-line reason, not a traceback."""

@@ -69,6 +69,8 @@ def _cmd_run(args) -> int:
           f"wall {rec.summary['wall_time']:.2f} s -> {job.out}")
     if status != "finished":
         print(f"warning: run ended {status}: {rec.meta['status_reason']}", file=sys.stderr)
+    elif rec.meta["status_reason"]:  # a scene's stop condition
+        print(rec.meta["status_reason"])
     return 0
 
 

@@ -5,6 +5,9 @@ n_particles, units, status (running | finished | unstable | unconverged | failed
 status_reason, status_step (the step that ended the run), status_time (its start time).
 "unstable": the state became unphysical; "unconverged": the implicit solve failed down
 to the smallest step; "failed": max_steps reached.  All three are results, not crashes.
+A "finished" run's status_reason is empty at t_end, or "stopped at t = ...: ..." when a
+scene's stop condition ended it earlier (e.g. an accreting star reaching its Chandrasekhar
+mass), with a last snapshot there.
 Groups: ``parameters`` (one attribute per resolved parameter, plus ``json``),
 ``timeseries`` (one dataset per column, one row per step, row 0 = initial state),
 ``snapshots`` (index, time, file), ``summary`` (wall time, steps, errors against the

@@ -127,16 +127,20 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
                 return _finish(job, setup, integ, state, rec, wall0, "failed", f"max_steps={v['max_steps']} reached")
             t_snap = min(next_index * snap_dt, t_end)
             step = integ.step(state, t_snap - state.time)
-            if job.scene.apply_sources(setup, state, step.dt, v):
+            stop = job.scene.stop_reason(setup, state.particles, state.time, v)
+            if job.scene.apply_sources(setup, state, step.dt, v, final=bool(stop)):
                 integ.refresh(state)
             if switch is not None:  # operator-split alpha update (isfaa.physics.terms.viscosity_switch)
                 switch.advance(state.particles, state.rates, state.eos_state, step.dt)
             rec.append(_row(job, setup, state, step, time.perf_counter() - wall0))
             progress.update(state.time, state.step)
-            if state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
+            if stop or state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
                 rec.summary["wall_time"] = time.perf_counter() - wall0
                 _snapshot(job, setup, state, rec, next_index)
                 next_index += 1
+            if stop:  # a scene threshold: the run's goal, not a failure
+                return _finish(job, setup, integ, state, rec, wall0, "finished",
+                               f"stopped at t = {state.time:.6g} s (step {state.step}): {stop}")
     except ConvergenceFailure as err:
         return _finish(job, setup, integ, state, rec, wall0, "unconverged", f"step {state.step + 1}: {err}")
     except (NumericalInstability, EOSRangeError) as err:  # an EOS range error here is the run's doing

@@ -46,10 +46,17 @@ class Scene(ABC):
     def build(self, values: dict[str, Any]) -> SceneSetup:
         """Particles, domain and physics for the resolved parameters ``values``."""
 
-    def apply_sources(self, setup: SceneSetup, state, dt: float, values) -> bool:
+    def apply_sources(self, setup: SceneSetup, state, dt: float, values, final: bool = False) -> bool:
         """Operator-split sources after each step (e.g. accretion); True if the particles
-        changed, so the integrator re-evaluates its rates (default: none)."""
+        changed, so the integrator re-evaluates its rates (default: none).  ``final``: the
+        run ends after this step (a stop condition), so nothing may stay pending."""
         return False
+
+    def stop_reason(self, setup: SceneSetup, p: ParticleSet, t: float, values) -> str:
+        """Why the run ends after the step just taken, at time ``t`` (a threshold the scene
+        watches, e.g. an accreting star's central temperature), or '' to go on (default).
+        A stopped run takes a last snapshot there and finishes with this reason."""
+        return ""
 
     def resume(self, setup: SceneSetup, snapshot) -> None:
         """Restore scene-private state (``setup.data``) from the snapshot a killed run

@@ -14,16 +14,21 @@ Composition: every particle carries its own Ye and abar (snapshot fields
 ``ElectronFraction``, ``MeanMassNumber``), mixed by mass as matter arrives, and the
 stellar EOS reads them; the accreted matter enters with the energy of the accreted
 composition at the accreted temperature.
+Stop conditions (after every step; the run then finishes with a last snapshot): the mass
+reaching the Chandrasekhar mass M_Ch = 1.4563 Msun (2 / mu_e)^2 of the star's mean mu_e
+(``stop_at_chandrasekhar``, on by default: the T = 0 bound; the Coulomb term lowers the
+real limit slightly, heat raises it), and thresholds on rho_c and T_c.
 """
 from __future__ import annotations
 
 import numpy as np
 
 from ..params import Param, ParameterError
+from ..physics.eos.cold_electrons import chandrasekhar_mass
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars.accretion import SurfaceAccretion
 from ..units import M_SUN, YEAR
-from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf, make_star_eos
+from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf, central_values, make_star_eos
 
 ACCRETION_PARAMS = {
     "mdot": Param(1e-7, float, "Msun/yr", "physical accretion rate", minimum=0.0),
@@ -35,6 +40,14 @@ ACCRETION_PARAMS = {
                              positive=True, maximum=1.0),
     "accretion_batch": Param(1e-3, float, "", "load the accreted mass once it reaches this fraction of the "
                              "layer's mass (and at every snapshot); 0 = every step", minimum=0.0, maximum=0.1),
+    # stop conditions: checked after every step; a stopped run is "finished", with a last snapshot
+    "stop_at_chandrasekhar": Param(True, bool, "", "end the run once the star's mass M(0) + Mdot_eff t reaches "
+                                   "the Chandrasekhar mass of its mean mu_e, 1.4563 Msun (2 / mu_e)^2: no cold "
+                                   "star is heavier, and the scene has no collapse physics (neutronisation, GR)"),
+    "stop_central_density": Param(None, float, "g/cm^3", "end the run once rho_c reaches this (none: never)",
+                                  positive=True, optional=True),
+    "stop_central_temperature": Param(None, float, "K", "end the run once T_c reaches this, e.g. a carbon "
+                                      "ignition temperature (none: never)", positive=True, optional=True),
 }
 
 
@@ -43,6 +56,14 @@ def _at_output_time(t: float, values) -> bool:
     clips steps to land on them)."""
     snap = values["snap_dt"]
     return abs(t - round(t / snap) * snap) <= 1e-9 * snap or t >= values["t_end"] * (1 - 1e-12)
+
+
+def mean_mu_e(p, values) -> float:
+    """Mass per electron of the whole star in m_u, sum m / sum m Ye: the particles' own Ye
+    (the stellar EOS tracks the accreted matter's), else the star's composition."""
+    if p.ye is None:
+        return composition_from_spec(values["composition"]).mu_e
+    return float(np.sum(p.mass) / np.sum(p.mass * p.ye))
 
 
 class WDAccretion(WhiteDwarf):
@@ -89,16 +110,37 @@ class WDAccretion(WhiteDwarf):
             p.abar = np.array(snapshot.extra["MeanMassNumber"], dtype=float)
         setup.data["pending_time"] = 0.0
 
-    def apply_sources(self, setup, state, dt, values) -> bool:
+    def apply_sources(self, setup, state, dt, values, final=False) -> bool:
         acc: SurfaceAccretion = setup.data["accretion"]
         if acc.rate == 0:
             return False
         setup.data["pending_time"] += dt
-        if acc.rate * setup.data["pending_time"] < setup.data["batch_mass"] and not _at_output_time(state.time, values):
+        due = final or _at_output_time(state.time, values)
+        if acc.rate * setup.data["pending_time"] < setup.data["batch_mass"] and not due:
             return False
         added = acc.apply(state.particles, setup.physics.kernel, setup.data["pending_time"], setup.data["accreted_by_id"])
         setup.data["pending_time"] = 0.0
         return added > 0
+
+    def stop_reason(self, setup, p, t, values) -> str:
+        """The first stop condition met after a step at time t: the mass M(0) + Mdot_eff t
+        (what the particles hold once the pending mass is loaded) at the Chandrasekhar mass
+        of the star's mean mu_e, or rho_c / T_c at their thresholds."""
+        if values["stop_at_chandrasekhar"]:
+            mass = setup.data["mass0"] + setup.data["accretion"].rate * t
+            m_ch = float(chandrasekhar_mass(mean_mu_e(p, values)))
+            if mass >= m_ch:
+                return (f"mass {mass / M_SUN:.5f} Msun reached the Chandrasekhar mass {m_ch / M_SUN:.5f} Msun "
+                        f"(stop_at_chandrasekhar)")
+        rho_stop, t_stop = values["stop_central_density"], values["stop_central_temperature"]
+        if rho_stop is None and t_stop is None:
+            return ""
+        central = central_values(setup, p)
+        if rho_stop is not None and central["rho_c"] >= rho_stop:
+            return f"rho_c = {central['rho_c']:.4g} g/cm^3 reached stop_central_density = {rho_stop:.4g}"
+        if t_stop is not None and central["T_c"] >= t_stop:
+            return f"T_c = {central['T_c']:.4g} K reached stop_central_temperature = {t_stop:.4g}"
+        return ""
 
     def snapshot_fields(self, setup, p) -> dict[str, np.ndarray]:
         out = {"AccretedMassFraction": setup.data["accreted_by_id"][p.ids] / p.mass}

@@ -226,6 +226,17 @@ def central_mask(p: ParticleSet, k: int = CENTRAL_PARTICLES) -> np.ndarray:
     return np.argpartition(r2, min(k, p.n) - 1)[: min(k, p.n)]
 
 
+def central_values(setup: SceneSetup, p: ParticleSet) -> dict[str, float]:
+    """rho_c and (where the EOS has a temperature) T_c: means over the CENTRAL_PARTICLES
+    particles nearest the centre of mass."""
+    core = central_mask(p)
+    out = {"rho_c": float(np.mean(p.rho[core]))}
+    state = setup.physics.eos_state(p, core)
+    if state.temperature is not None:
+        out["T_c"] = float(np.mean(state.temperature))
+    return out
+
+
 class WhiteDwarf(Scene):
     name = "white_dwarf"
     description = "relaxed 3D white dwarf in hydrostatic equilibrium (CGS) vs its 1D model"
@@ -294,12 +305,8 @@ class WhiteDwarf(Scene):
 
     # -- diagnostics -----------------------------------------------------------
     def diagnostics(self, setup, p, t, values) -> dict[str, float]:
-        core = central_mask(p)
-        out = {"rho_c": float(np.mean(p.rho[core])), "rho_max": float(np.max(p.rho))}
-        state = setup.physics.eos_state(p, core)
-        if state.temperature is not None:
-            out["T_c"] = float(np.mean(state.temperature))
-        return out
+        central = central_values(setup, p)
+        return {"rho_c": central.pop("rho_c"), "rho_max": float(np.max(p.rho)), **central}
 
     def summary(self, setup, p, t, series, values) -> dict[str, float]:
         spec: StarSpec = setup.data["spec"]

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...units import AMU, C_LIGHT, H_PLANCK, M_ELECTRON
+from ...units import AMU, C_LIGHT, G_NEWTON, H_PLANCK, M_ELECTRON
 
 _A = np.pi * M_ELECTRON**4 * C_LIGHT**5 / (3.0 * H_PLANCK**3)
 _X_PER_NE = (3.0 / (8.0 * np.pi)) ** (1.0 / 3.0) * H_PLANCK / (M_ELECTRON * C_LIGHT)
@@ -72,3 +72,14 @@ def cold_energy_derivatives(rho, mu_e):
     rho = np.asarray(rho, dtype=float)
     p, dp = gas.pressure(rho)
     return gas.energy(rho), p / rho**2, dp / rho**2 - 2.0 * p / rho**3
+
+
+LANE_EMDEN_OMEGA3 = 2.01824  # -xi^2 theta'(xi) at the surface of the n = 3 polytrope (Chandrasekhar 1939)
+
+
+def chandrasekhar_mass(mu_e):
+    """Limiting mass (g) of the T = 0 electron gas, Newtonian: the ultra-relativistic limit is the
+    n = 3 polytrope P = K rho^(4/3), K = (3/pi)^(1/3) h c / (8 (mu_e m_u)^(4/3)), whose mass is
+    M_Ch = 4 pi omega_3 (K / (pi G))^(3/2) = 1.4563 Msun (2 / mu_e)^2 (GUIDE section 4)."""
+    k = (3.0 / np.pi) ** (1.0 / 3.0) * H_PLANCK * C_LIGHT / (8.0 * (np.asarray(mu_e) * AMU) ** (4.0 / 3.0))
+    return 4.0 * np.pi * LANE_EMDEN_OMEGA3 * (k / (np.pi * G_NEWTON)) ** 1.5
