@@ -490,6 +490,23 @@ def test_accretion_stops_at_a_central_temperature(tmp_path):
     assert rec.summary["T_c_final"] == tc[-1]  # a stopped run has its full summary
 
 
+def test_accretion_summary_holds_the_hydrostatic_sequence_of_its_final_mass(tmp_path):
+    # 1.15 -> 1.20 Msun in 0.2 s (bookkeeping only: the unrelaxed star is far from
+    # equilibrium); the summary's 1D reference, the isothermal model of the final mass,
+    # against Chandrasekhar's cold white dwarfs (GUIDE section 4, mu_e = 2): rho_c 1.18e8
+    # g/cc at 1.20 Msun, 7.83e7 at 1.15, ratio 1.507.  1 %: the references' 3 digits, and
+    # the ions' pressure at 1e7 K (the cold limit of the test above is within 1 % too)
+    from isfaa.units import YEAR
+
+    mdot = 0.05 / 0.2 * YEAR / 1e11  # Msun/yr at acceleration 1e11
+    rec = _stopped_accretion(tmp_path, "seq", mass=1.15, eos="degenerate_ideal", mdot=mdot, t_end=0.2,
+                             snap_dt=0.2)
+    s = rec.summary
+    assert rec.meta["status_reason"] == "" and s["accreted_mass_msun"] == pytest.approx(0.05, rel=1e-12)
+    assert s["model_rho_c_final_mass"] == pytest.approx(1.18e8, rel=1e-2)
+    assert s["model_rho_c_ratio"] == pytest.approx(1.18e8 / 7.83e7, rel=1e-2)
+
+
 def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
     """A star that goes unstable during relaxation (measured: grad_h=false loses a surface
     particle's internal energy at N = 2000) gets a one-line reason, not a traceback."""

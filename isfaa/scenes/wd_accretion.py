@@ -28,7 +28,7 @@ from ..physics.eos.cold_electrons import chandrasekhar_mass
 from ..physics.eos.stellar import StellarEOS, composition_from_spec
 from ..stars.accretion import SurfaceAccretion
 from ..units import M_SUN, YEAR
-from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf, central_values, make_star_eos
+from .white_dwarf import WHITE_DWARF_PARAMS, WhiteDwarf, central_values, make_star_eos, star_spec
 
 ACCRETION_PARAMS = {
     "mdot": Param(1e-7, float, "Msun/yr", "physical accretion rate", minimum=0.0),
@@ -168,4 +168,23 @@ class WDAccretion(WhiteDwarf):
                     "rho_c_final_over_initial": float(series["rho_c"][-1] / series["rho_c"][0])})
         if "T_c" in series:
             out["T_c_final_over_initial"] = float(series["T_c"][-1] / series["T_c"][0])
+        out.update(hydrostatic_sequence(values, setup.data["mass0"] + setup.data["accretion"].rate * t))
         return out
+
+
+def hydrostatic_sequence(values, mass: float) -> dict[str, float]:
+    """The reference a quasi-static accreting star follows: the 1D isothermal model (the
+    initial temperature, the star's composition) of the run's final mass, its rho_c and
+    rho_c over that of the initial model (``model_rho_c``).  NaN where the accreted matter
+    has another mu_e (the 1D model's composition would be wrong) or no such model exists."""
+    nan = {"model_rho_c_final_mass": float("nan"), "model_rho_c_ratio": float("nan")}
+    same_mu_e = abs(composition_from_spec(values["accreted_composition"]).ye
+                    - composition_from_spec(values["composition"]).ye) < 1e-12
+    if not same_mu_e:
+        return nan
+    try:
+        final = star_spec({**values, "mass": float(mass / M_SUN)}).model
+    except ParameterError:  # e.g. stopped at the Chandrasekhar mass
+        return nan
+    initial = star_spec(values).model
+    return {"model_rho_c_final_mass": final.rho_c, "model_rho_c_ratio": final.rho_c / initial.rho_c}
