@@ -24,7 +24,7 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, prange
 
-from ....units import AMU, K_BOLTZMANN
+from ....units import AMU, C_LIGHT, H_PLANCK, K_BOLTZMANN, M_ELECTRON
 from .coulomb import add_coulomb, coulomb_energy_pressure
 
 Scratch = namedtuple("Scratch", "wx wy v0 v1 f cm q poly")
@@ -32,6 +32,10 @@ Scratch = namedtuple("Scratch", "wx wy v0 v1 f cm q poly")
 
 _CHUNK = 512
 _K_OVER_MU = K_BOLTZMANN / AMU  # for the ideal-gas T estimate of the inversion
+# degenerate electrons' thermal energy per gram (Sommerfeld, any relativity): n_e/rho (pi^2/2)
+# (kT)^2 E_F / (p_F c)^2, E_F = m_e c^2 sqrt(1 + x^2), x = p_F / (m_e c) = _X_PER_D (rho ye)^(1/3)
+_X_PER_D = (3.0 / (8.0 * math.pi * AMU)) ** (1.0 / 3.0) * H_PLANCK / (M_ELECTRON * C_LIGHT)
+_SOMMERFELD = 0.5 * math.pi**2 * K_BOLTZMANN**2 / (AMU * M_ELECTRON * C_LIGHT**2)
 
 
 def _monomials() -> np.ndarray:
@@ -267,11 +271,13 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, gcoef, mode):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess, sc):
+def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess, tstart, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
-    (jguess < 0) from an ideal-gas/radiation estimate of the excess over the T_min value,
-    then bracketed Newton on the cell's quintic.  Below the value at the lowest node: T_min; above the highest: T_max."""
+    (jguess < 0) from an estimate of the excess over the T_min value (ions, electrons ideal
+    or degenerate, radiation), then bracketed Newton on the cell's quintic, from ``tstart``
+    where that lies in the cell (e.g. the last step's T), else from the secant.  Below the
+    value at the lowest node: T_min; above the highest: T_max."""
     tn = gt[2:]
     nt = tn.size
     d = rho * ye
@@ -288,6 +294,14 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess,
         rtot = rgas + 0.5 * ye * _K_OVER_MU
         if mode == 0:
             t_id = tn[0] + excess / (1.5 * rtot)
+            # degenerate electrons hold far less than an ideal gas's share (rtot was 0.65 dex
+            # low there): ions + Sommerfeld electrons, 3/2 R T + A T^2 = excess, where consistent
+            x2 = (_X_PER_D * _X_PER_D) * (d ** (2.0 / 3.0))
+            a_deg = ye * _SOMMERFELD * math.sqrt(1.0 + x2) / x2
+            b_ion = 1.5 * rgas
+            t_deg = 2.0 * excess / (b_ion + math.sqrt(b_ion * b_ion + 4.0 * a_deg * excess))
+            if a_deg * t_deg < 1.5 * ye * _K_OVER_MU:  # below the ideal electrons' 3/2 k T each
+                t_id = max(t_deg, tn[0])
             t_rad = math.sqrt(math.sqrt(excess * rho / arad)) if arad > 0.0 else t_id
         else:
             t_id = tn[0] + excess / (rho * rtot)
@@ -370,12 +384,15 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess,
     poly[4] += rad * dy * dy * dy * dy
     za = 0.0
     zb = 1.0
-    ya = poly[0]
-    yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
-    if gcoef > 0.0:  # the Coulomb term is not a polynomial in z: added where evaluated
-        ya += _coulomb_value(rho, tj, gcoef, rgas, mode)[0]
-        yb += _coulomb_value(rho, tj + dy, gcoef, rgas, mode)[0]
-    z = -ya / (yb - ya) if yb != ya else 0.5
+    if tj < tstart < tj + dy:
+        z = (tstart - tj) / dy
+    else:  # the secant across the cell
+        ya = poly[0]
+        yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
+        if gcoef > 0.0:  # the Coulomb term is not a polynomial in z: added where evaluated
+            ya += _coulomb_value(rho, tj, gcoef, rgas, mode)[0]
+            yb += _coulomb_value(rho, tj + dy, gcoef, rgas, mode)[0]
+        z = -ya / (yb - ya) if yb != ya else 0.5
     scale = 1e-14 * abs(target)
     for _ in range(60):
         y = poly[0] + z * (poly[1] + z * (poly[2] + z * (poly[3] + z * (poly[4] + z * poly[5]))))
@@ -414,7 +431,7 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, tguess,
             jg = int(math.floor((math.log10(tguess[k]) - lt0) * inv))
             if jg > nt - 2:
                 jg = -1
-        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, gcoef, mode, jg, sc)[0]
+        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, gcoef, mode, jg, tguess[k], sc)[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -438,7 +455,7 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, gcoef, tguess, res):
         yk = ye[k]
         rk = rgas[k]
         gk = gcoef[k]
-        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, gk, 0, jg, sc)
+        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, gk, 0, jg, tguess[k], sc)
         if j < 0:
             _full(tab, gd, gt, r, t, yk, rk, arad, gk, q, sc, 3)
         else:  # reuse the inversion's cell data and d weights
