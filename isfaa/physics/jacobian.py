@@ -57,9 +57,15 @@ def _pattern(offsets, indices, nvar):
         if not placed:
             diag_slot[i] = s
             block_col[s] = i
-    nnz = slot_start[n] * nvar * nvar
+    return slot_start, diag_slot, pair_slot, block_col
+
+
+@nb.njit(cache=True)
+def _csr_pattern(slot_start, block_col, nvar):
+    """indptr, cols of the scalar CSR matrix of the block pattern (sorted columns)."""
+    n = slot_start.size - 1
     indptr = np.zeros(n * nvar + 1, np.int64)
-    cols = np.empty(nnz, np.int32)
+    cols = np.empty(slot_start[n] * nvar * nvar, np.int32)
     k = 0
     for i in range(n):
         for a in range(nvar):
@@ -68,7 +74,7 @@ def _pattern(offsets, indices, nvar):
                     cols[k] = block_col[s] * nvar + b
                     k += 1
             indptr[i * nvar + a + 1] = k
-    return slot_start, diag_slot, pair_slot, block_col, indptr, cols
+    return indptr, cols
 
 
 @nb.njit(cache=True, parallel=True)
@@ -122,11 +128,31 @@ class BlockJacobian:
     diag_slot: np.ndarray
     pair_slot: np.ndarray
     block_col: np.ndarray
-    indptr: np.ndarray
-    cols: np.ndarray
     blocks: np.ndarray
     _store: BlockStore | None = field(default=None, repr=False)  # storage of the values and the Newton blocks
     version: int = 0  # counts the fills (``zero``): a NewtonMatrix made before the last one is stale
+    _csr_pattern: tuple | None = field(default=None, repr=False)  # (indptr, cols), built on first use
+
+    @property
+    def nnz(self) -> int:
+        """Scalar nonzeros of the pattern (slots x nvar^2)."""
+        return int(self.slot_start[-1]) * self.nvar * self.nvar
+
+    @property
+    def indptr(self) -> np.ndarray:
+        return self._csr()[0]
+
+    @property
+    def cols(self) -> np.ndarray:
+        return self._csr()[1]
+
+    def _csr(self) -> tuple:
+        """The scalar CSR pattern, built only when a CSR matrix is asked for (PARDISO, SuperLU):
+        the block preconditioners never read it, and at N = 1e4 (27M entries) it was most of
+        the ~0.1 s a pattern took, on almost every step of the 1e4 white dwarf at K = 45."""
+        if self._csr_pattern is None:
+            self._csr_pattern = _csr_pattern(self.slot_start, self.block_col, self.nvar)
+        return self._csr_pattern
 
     @classmethod
     def from_pairs(cls, offsets, indices, nvar: int, recycle: "BlockJacobian | None" = None) -> "BlockJacobian":
@@ -134,7 +160,7 @@ class BlockJacobian:
         block storage this one takes over where it is large enough (10 % headroom): a fresh
         150 MB array costs ~0.3 s of page faults on its first fill at N = 1e4, and the 1e4
         white dwarf at K = 45 rebuilds its list, and so the pattern, on almost every step."""
-        slot_start, diag_slot, pair_slot, block_col, indptr, cols = _pattern(offsets, indices, nvar)
+        slot_start, diag_slot, pair_slot, block_col = _pattern(offsets, indices, nvar)
         slots = slot_start[-1]
         store = recycle._store if recycle is not None and recycle.nvar == nvar else None
         if store is None or store.values.shape[0] < slots:
@@ -144,7 +170,7 @@ class BlockJacobian:
             recycle._store = None  # its blocks are this one's now: its Newton matrices turn stale
         blocks = store.values[:slots]
         blocks[:] = 0.0
-        return cls(nvar, slot_start, diag_slot, pair_slot, block_col, indptr, cols, blocks, store)
+        return cls(nvar, slot_start, diag_slot, pair_slot, block_col, blocks, store)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -162,7 +188,7 @@ class BlockJacobian:
 
     def newton_matrix(self, factor: float) -> sp.csr_matrix:
         """CSR matrix I - factor * D (factor = theta dt)."""
-        data = np.empty(self.cols.size)
+        data = np.empty(self.nnz)
         _fill(self.blocks, self.slot_start, self.diag_slot, self.nvar, factor, data)
         return sp.csr_matrix((data, self.cols, self.indptr), shape=self.shape)
 

@@ -165,8 +165,8 @@ class ImplicitTheta:
         self._jac = BlockJacobian.from_pairs(self._list.offsets, self._list.indices, pos.shape[1] + 2, recycle=self._jac)
         self.builds += 1
         rows = self._jac.shape[0]
-        self.matrix_stats = {"matrix_rows": rows, "matrix_nnz": self._jac.cols.size,
-                             "matrix_fill": self._jac.cols.size / rows**2}
+        self.matrix_stats = {"matrix_rows": rows, "matrix_nnz": self._jac.nnz,
+                             "matrix_fill": self._jac.nnz / rows**2}
 
     # -- one step ---------------------------------------------------------------
     def step(self, state: SimState, dt_limit: float) -> StepRecord:
