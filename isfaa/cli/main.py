@@ -20,7 +20,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a parameter")
     run.add_argument("--config", help="YAML run file of parameter overrides")
     run.add_argument("--out", help="output directory")
-    run.add_argument("--threads", type=int, help="threads for numba (and MKL)")
+    run.add_argument("--threads", type=int, help="threads for numba, MKL and the BLAS")
     run.add_argument("--force", action="store_true", help="overwrite a run already in --out")
     run.add_argument("--resume", metavar="DIR", help="continue a killed run from its last snapshot")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -44,8 +44,14 @@ def _set_threads(n: int | None) -> None:
         raise ValueError(f"--threads must be >= 1, got {n}")
     os.environ["MKL_NUM_THREADS"] = str(n)
     import numba
+    from threadpoolctl import threadpool_limits
 
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
+    # numpy's BLAS (GMRES's dot products and norms) too: left at one thread per core, a
+    # one-thread campaign job ran two, and runs of the same parameters differed in the last
+    # bits of their reductions (the 1000-particle star accreting to M_Ch: T_c x 10.2 by
+    # hand, x 13.3 in the campaign, from a 2e-10 difference at the first step)
+    threadpool_limits(n)
 
 
 def _cmd_run(args) -> int:
