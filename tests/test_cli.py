@@ -217,3 +217,22 @@ def test_gravity_snapshots_carry_potential_and_acceleration_of_their_state(tmp_p
     assert 0.5 * np.sum(p.mass * phi) == pytest.approx(rec.series["e_pot"][-1], rel=1e-12)
     with h5py.File(out / "snapshots/snap_0001.hdf5") as f:
         assert f["PartType0/Potential"].attrs["cgs_units"] == "erg/g"
+
+
+def test_threads_option_caps_numba_and_the_blas_pool():
+    # one thread means one everywhere: numpy's BLAS (OpenBLAS here) ran two threads in
+    # one-thread jobs, and the same run's reductions then differed in their last bits
+    import numba
+    from threadpoolctl import threadpool_info
+
+    from isfaa.cli.main import _set_threads
+
+    before = numba.get_num_threads()
+    limit = _set_threads(1)
+    try:
+        assert numba.get_num_threads() == 1
+        assert all(pool["num_threads"] == 1 for pool in threadpool_info() if pool["user_api"] == "blas")
+    finally:
+        limit.restore_original_limits()
+        numba.set_num_threads(before)
+    assert _set_threads(None) is None

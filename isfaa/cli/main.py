@@ -37,9 +37,11 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _set_threads(n: int | None) -> None:
+def _set_threads(n: int | None):
+    """Cap numba's, MKL's and the BLAS's threads at n (None: leave them); returns the BLAS
+    limit (``restore_original_limits()`` undoes it), or None."""
     if n is None:
-        return
+        return None
     if n < 1:
         raise ValueError(f"--threads must be >= 1, got {n}")
     os.environ["MKL_NUM_THREADS"] = str(n)
@@ -51,7 +53,7 @@ def _set_threads(n: int | None) -> None:
     # one-thread campaign job ran two, and runs of the same parameters differed in the last
     # bits of their reductions (the 1000-particle star accreting to M_Ch: T_c x 10.2 by
     # hand, x 13.3 in the campaign, from a 2e-10 difference at the first step)
-    threadpool_limits(n)
+    return threadpool_limits(n)
 
 
 def _cmd_run(args) -> int:
