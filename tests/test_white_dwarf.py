@@ -507,6 +507,24 @@ def test_accretion_summary_holds_the_hydrostatic_sequence_of_its_final_mass(tmp_
     assert s["model_rho_c_ratio"] == pytest.approx(1.18e8 / 7.83e7, rel=1e-2)
 
 
+def test_accretion_energy_budget_takes_out_what_the_loads_added(tmp_path):
+    # Each accretion load changes E_tot (mass added at the surface: bound, E falls); the run
+    # records the sum as e_sources, so E_tot - E_tot(0) - e_sources is the integrator's own
+    # drift.  With a fixed softening the SPH equations conserve energy, and the unrelaxed
+    # 500-particle star under 1e-5 x 1e11 Msun/yr for 0.3 s (batched loads) measured
+    # e_sources -7.8e-3 |E_grav|, drift 1.2e-5 (KDK's error on the star's fall).  Tolerance
+    # 1e-4: eight times that, 80 times below the loads' energy.  (With the adaptive softening
+    # epsilon = h the drift is 1.6e-3: its dh/dt terms are not in the forces, see
+    # docs/measurements.md.)
+    rec = _stopped_accretion(tmp_path, "energy", mdot=1e-5, t_end=0.3, snap_dt=0.1, softening=6e7)
+    series = rec.arrays()
+    e_grav = abs(series["e_pot"][0])
+    drift = series["e_tot"] - series["e_tot"][0] - series["e_sources"]
+    assert series["e_sources"][-1] < -5e-3 * e_grav
+    assert np.max(np.abs(drift)) < 1e-4 * e_grav
+    assert rec.summary["energy_drift_over_e_grav"] == pytest.approx(np.max(np.abs(drift)) / e_grav, rel=1e-9)
+
+
 def test_relaxation_that_breaks_down_exits_1_and_writes_nothing(tmp_path, capsys, monkeypatch):
     """A star that goes unstable during relaxation (measured: grad_h=false loses a surface
     particle's internal energy at N = 2000) gets a one-line reason, not a traceback."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import shutil
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -121,6 +121,9 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
     wall0 = time.perf_counter() - float(rec.summary.get("wall_time", 0.0))
     next_index = len(rec.snapshots)
     progress = Progress(t_end, state.time, disable=quiet)
+    # energy the scene's sources (accretion loads) added: E_tot - E_tot(0) - e_sources is the integrator's drift
+    sources = rec.series.get("e_sources")
+    e_sources = float(sources[-1]) if sources is not None and len(sources) else 0.0
     try:
         while state.time < t_end * (1 - 1e-12):
             if state.step >= v["max_steps"]:
@@ -130,8 +133,12 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
             stop = job.scene.stop_reason(setup, state.particles, state.time, v)
             if job.scene.apply_sources(setup, state, step.dt, v, final=bool(stop)):
                 integ.refresh(state)
+                loaded = _energies_now(step, state)  # the row holds the state after the load
+                e_sources += loaded.e_tot - step.e_tot
+                step = loaded
             if switch is not None:  # operator-split alpha update (isfaa.physics.terms.viscosity_switch)
                 switch.advance(state.particles, state.rates, state.eos_state, step.dt)
+            step.extra["e_sources"] = e_sources
             rec.append(_row(job, setup, state, step, time.perf_counter() - wall0))
             progress.update(state.time, state.step)
             if stop or state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
@@ -195,12 +202,21 @@ def _new_record(job: Job, setup: SceneSetup) -> RunRecord:
     return RunRecord(meta, dict(job.values))
 
 
+def _energies_now(step: StepRecord, state: SimState) -> StepRecord:
+    """``step`` with the energies and momentum of the particles as they are now (after a
+    source changed them; the potential from the re-evaluated rates)."""
+    p = state.particles
+    e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
+    return replace(step, e_kin=p.kinetic_energy(), e_int=p.internal_energy(), e_pot=e_pot,
+                   momentum=p.momentum(), extra=dict(step.extra))
+
+
 def _initial_record(state: SimState) -> StepRecord:
     p = state.particles
     e_pot = 0.5 * float(np.sum(p.mass * state.rates.potential))
     nan = float("nan")
     return StepRecord(state.time, 0.0, nan, nan, nan, nan, p.kinetic_energy(), p.internal_energy(),
-                      e_pot, p.momentum())
+                      e_pot, p.momentum(), {"e_sources": 0.0})
 
 
 def _row(job, setup, state, step: StepRecord, wall: float = 0.0) -> dict[str, float]:
