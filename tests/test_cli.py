@@ -221,7 +221,8 @@ def test_gravity_snapshots_carry_potential_and_acceleration_of_their_state(tmp_p
 
 def test_threads_option_caps_numba_and_the_blas_pool():
     # one thread means one everywhere: numpy's BLAS (OpenBLAS here) ran two threads in
-    # one-thread jobs, and the same run's reductions then differed in their last bits
+    # unpinned one-thread jobs, and at N = 1e4 the same run's reductions then differed in
+    # their last bits
     import numba
     from threadpoolctl import threadpool_info
 

@@ -50,9 +50,9 @@ def _set_threads(n: int | None):
 
     numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
     # numpy's BLAS (GMRES's dot products and norms) too: left at one thread per core, a
-    # one-thread campaign job ran two, and runs of the same parameters differed in the last
-    # bits of their reductions (the 1000-particle star accreting to M_Ch: T_c x 10.2 by
-    # hand, x 13.3 in the campaign, from a 2e-10 difference at the first step)
+    # one-thread job ran two unless pinned, and runs of the same parameters differed in the
+    # last bits of their reductions (the 1e4 white dwarf at K = 45, pinned against unpinned:
+    # E_kin 7e-9 apart after three steps; identical with the cap)
     return threadpool_limits(n)
 
 

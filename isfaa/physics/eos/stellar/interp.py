@@ -271,13 +271,16 @@ def _node_value(tab, i, j, wx, d, rho, temp, ye, rgas, arad, gcoef, mode):
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess, tstart, sc):
+def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess, sc):
     """T with e(rho, T) = target (mode 0) or P(rho, T) = target (mode 1) on the interpolant:
     galloping search over the T nodes for the bracketing cell, starting from ``jguess`` or
     (jguess < 0) from an estimate of the excess over the T_min value (ions, electrons ideal
-    or degenerate, radiation), then bracketed Newton on the cell's quintic, from ``tstart``
-    where that lies in the cell (e.g. the last step's T), else from the secant.  Below the
-    value at the lowest node: T_min; above the highest: T_max."""
+    or degenerate, radiation), then bracketed Newton on the cell's quintic from the secant
+    across the cell.  The guess picks where the search starts, never the root: Newton from
+    the guess itself moved T within its ill-defined band in cold degenerate matter (5e-8)
+    and (dP/du)_rho with it (9e-6), so a state would depend on the guess (a resumed run,
+    whose first guess differs, would not repeat the uninterrupted one).  Below the value
+    at the lowest node: T_min; above the highest: T_max."""
     tn = gt[2:]
     nt = tn.size
     d = rho * ye
@@ -384,15 +387,12 @@ def _invert_point(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, jguess,
     poly[4] += rad * dy * dy * dy * dy
     za = 0.0
     zb = 1.0
-    if tj < tstart < tj + dy:
-        z = (tstart - tj) / dy
-    else:  # the secant across the cell
-        ya = poly[0]
-        yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
-        if gcoef > 0.0:  # the Coulomb term is not a polynomial in z: added where evaluated
-            ya += _coulomb_value(rho, tj, gcoef, rgas, mode)[0]
-            yb += _coulomb_value(rho, tj + dy, gcoef, rgas, mode)[0]
-        z = -ya / (yb - ya) if yb != ya else 0.5
+    ya = poly[0]
+    yb = poly[0] + poly[1] + poly[2] + poly[3] + poly[4] + poly[5]
+    if gcoef > 0.0:  # the Coulomb term is not a polynomial in z: added where evaluated
+        ya += _coulomb_value(rho, tj, gcoef, rgas, mode)[0]
+        yb += _coulomb_value(rho, tj + dy, gcoef, rgas, mode)[0]
+    z = -ya / (yb - ya) if yb != ya else 0.5
     scale = 1e-14 * abs(target)
     for _ in range(60):
         y = poly[0] + z * (poly[1] + z * (poly[2] + z * (poly[3] + z * (poly[4] + z * poly[5]))))
@@ -431,7 +431,7 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, tguess,
             jg = int(math.floor((math.log10(tguess[k]) - lt0) * inv))
             if jg > nt - 2:
                 jg = -1
-        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, gcoef, mode, jg, tguess[k], sc)[0]
+        out[k] = _invert_point(tab, gd, gt, rho[k], target[k], ye, rgas, arad, gcoef, mode, jg, sc)[0]
 
 
 @njit(cache=True, parallel=True, error_model="numpy")
@@ -455,7 +455,7 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, gcoef, tguess, res):
         yk = ye[k]
         rk = rgas[k]
         gk = gcoef[k]
-        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, gk, 0, jg, tguess[k], sc)
+        t, i, j = _invert_point(tab, gd, gt, r, u[k], yk, rk, arad, gk, 0, jg, sc)
         if j < 0:
             _full(tab, gd, gt, r, t, yk, rk, arad, gk, q, sc, 3)
         else:  # reuse the inversion's cell data and d weights
