@@ -138,7 +138,7 @@ class WDAccretion(WhiteDwarf):
         central = central_values(setup, p)
         if rho_stop is not None and central["rho_c"] >= rho_stop:
             return f"rho_c = {central['rho_c']:.4g} g/cm^3 reached stop_central_density = {rho_stop:.4g}"
-        if t_stop is not None and central["T_c"] >= t_stop:
+        if t_stop is not None and central.get("T_c", -np.inf) >= t_stop:
             return f"T_c = {central['T_c']:.4g} K reached stop_central_temperature = {t_stop:.4g}"
         return ""
 
