@@ -58,6 +58,12 @@ def _at_output_time(t: float, values) -> bool:
     return abs(t - round(t / snap) * snap) <= 1e-9 * snap or t >= values["t_end"] * (1 - 1e-12)
 
 
+def budget_mass(setup, t: float) -> float:
+    """M(0) + Mdot_eff t: the star's mass at time t, pending mass included (what the
+    particles hold right after a load)."""
+    return setup.data["mass0"] + setup.data["accretion"].rate * t
+
+
 def mean_mu_e(p, values) -> float:
     """Mass per electron of the whole star in m_u, sum m / sum m Ye: the particles' own Ye
     (the stellar EOS tracks the accreted matter's), else the star's composition."""
@@ -127,7 +133,7 @@ class WDAccretion(WhiteDwarf):
         (what the particles hold once the pending mass is loaded) at the Chandrasekhar mass
         of the star's mean mu_e, or rho_c / T_c at their thresholds."""
         if values["stop_at_chandrasekhar"]:
-            mass = setup.data["mass0"] + setup.data["accretion"].rate * t
+            mass = budget_mass(setup, t)
             m_ch = float(chandrasekhar_mass(mean_mu_e(p, values)))
             if mass >= m_ch:
                 return (f"mass {mass / M_SUN:.5f} Msun reached the Chandrasekhar mass {m_ch / M_SUN:.5f} Msun "
@@ -168,7 +174,7 @@ class WDAccretion(WhiteDwarf):
                     "rho_c_final_over_initial": float(series["rho_c"][-1] / series["rho_c"][0])})
         if "T_c" in series:
             out["T_c_final_over_initial"] = float(series["T_c"][-1] / series["T_c"][0])
-        out.update(hydrostatic_sequence(values, setup.data["mass0"] + setup.data["accretion"].rate * t))
+        out.update(hydrostatic_sequence(values, budget_mass(setup, t)))
         return out
 
 

@@ -322,7 +322,7 @@ class WhiteDwarf(Scene):
             "rho_c_initial": float(series["rho_c"][0]), "rho_c_final": float(series["rho_c"][-1]),
             "rho_c_max_rel_change": float(np.max(np.abs(series["rho_c"] / series["rho_c"][0] - 1.0))),
             "e_kin_max_over_e_grav": float(np.max(series["e_kin"]) / e_grav0),
-            # the integrator's drift: the energy sources (accretion loads) added is taken out
+            # the integrator's drift: the energy that sources (accretion loads) added is taken out
             "energy_drift_over_e_grav": float(np.max(np.abs(series["e_tot"] - series["e_tot"][0]
                                                             - series.get("e_sources", 0.0))) / e_grav0),
             "e_grav_initial": float(series["e_pot"][0]), "e_grav_final": float(series["e_pot"][-1]),
