@@ -87,6 +87,41 @@ def test_total_energy_rate_vanishes(name, dim, periodic):
     assert abs(np.sum(kinetic + thermal)) < ROUND_OFF * total
 
 
+def _gravity_energy_rate(kernel, p, periods, nl, grad_h_terms, step=1e-5):
+    """(sum_i m_i v_i . a_i, dE_pot/dt) with gravity of adaptive softening and continuity:
+    dE_pot/dt by a central difference along the rates, r + s v, rho + s drho/dt,
+    h = ETA (m/rho)^(1/d) (the softening follows the evolved density)."""
+    physics = Physics(kernel, periods, None, (Continuity(),), DirectGravity(kernel, grad_h_terms=grad_h_terms))
+    rates, _ = physics.rates(p, nl, Timers())
+
+    def e_pot(s):
+        q = p.copy()
+        q.pos += s * q.vel
+        q.rho += s * rates.drho
+        q.h = ETA * (q.mass / q.rho) ** (1.0 / p.dim)
+        return 0.5 * np.sum(q.mass * physics.rates(q, nl, Timers())[0].potential)
+
+    return np.sum(p.mass[:, None] * p.vel * rates.acc), (e_pot(step) - e_pot(-step)) / (2 * step)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("name", NAMES)
+def test_adaptive_softening_conserves_energy_with_its_grad_h_terms(name, dim):
+    # Softening eps_i = h_i(rho_i) changes E_pot as rho changes; the grad-h (zeta) force of
+    # Price & Monaghan (2007) returns that change, so sum m v.a + dE_pot/dt = 0 for any
+    # configuration (gravity/softening_terms.py).  1e-6: the central difference's error
+    # (measured 4e-9 to 1.3e-8 of the work); without the terms 7.0e-3 (2D) to 5.6 (3D) of
+    # the work is missing on these random sets (measured), which the last assertion keeps
+    # in sight.
+    kernel, p, periods, nl = random_particles(name, dim, periodic=False, seed=20 + dim)
+    work, de_pot = _gravity_energy_rate(kernel, p, periods, nl, grad_h_terms=True)
+    assert abs(work) > 0.0
+    assert abs(work + de_pot) < 1e-6 * abs(work)
+    work_without, de_pot_without = _gravity_energy_rate(kernel, p, periods, nl, grad_h_terms=False)
+    assert de_pot_without == pytest.approx(de_pot, rel=1e-12)  # the terms do not touch E_pot
+    assert abs(work_without + de_pot_without) > 1e-3 * abs(work_without)
+
+
 @pytest.mark.parametrize("dim", [2, 3])
 @pytest.mark.parametrize("name", NAMES)
 def test_viscous_heating_non_negative(name, dim):

@@ -555,10 +555,13 @@ def test_freefall_at_k1_matches_explicit(tmp_path, freefall_k1):
     si, se = imp.arrays(), exp.arrays()
     for shell in ("0.25", "0.5", "0.75", "edge"):
         assert si[f"shell_{shell}_r"][-1] == pytest.approx(se[f"shell_{shell}_r"][-1], rel=5e-4)
-    # summary errors: measured 2.13e-3 vs 2.17e-3 (max shell error), 1.9e-3 vs 1.8e-3 (energy)
+    # summary errors: measured 1.24e-3 vs 1.20e-3 (max shell error; 2.13e-3 vs 2.17e-3 before
+    # the softening's grad-h force), energy 1.15e-5 vs 1.74e-4 (1.9e-3 vs 1.8e-3 before: the
+    # missing force set both; now each is its integrator's own, the trapezoidal rule's the
+    # smaller).  Energy bound 5e-4: ~3x the explicit one, 4x below the error without the force.
     assert abs(imp.summary["max_shell_error_to_0.75tc"] - exp.summary["max_shell_error_to_0.75tc"]) < 5e-4
     assert imp.summary["max_shell_error_to_0.75tc"] < 0.01
-    assert imp.summary["energy_rel_error"] == pytest.approx(exp.summary["energy_rel_error"], rel=0.25)
+    assert imp.summary["energy_rel_error"] < 5e-4 and exp.summary["energy_rel_error"] < 5e-4
 
 
 def test_freefall_bdf2_at_k1_matches_explicit_and_records_its_scheme(tmp_path):

@@ -241,9 +241,10 @@ def test_adaptive_softening_gravity_jacobian_has_its_density_columns(dim, monkey
     # rho step 1e-7 instead of 1e-4: the force factor is linear between table nodes 5e-4
     # apart in q, and a relative step of 1e-4 in e moves q across nodes in most pairs, where
     # the FD blends two slopes (measured column error 2e-4 from that alone).
+    # The softening's grad-h force is off here (its own blocks: the next test).
     monkeypatch.setattr(sys.modules[__name__], "STEP_RHO", 1e-7)
     p, periods, k = _particles(dim, periodic=False)
-    phys = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
+    phys = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None, grad_h_terms=False), grad_h=False)
     nl = _all_pairs_list(p, periods, dim)
     d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
     d_fd = _fd_jacobian(phys, p, nl, DXDV)
@@ -253,6 +254,29 @@ def test_adaptive_softening_gravity_jacobian_has_its_density_columns(dim, monkey
     assert np.linalg.norm(d_fd[np.ix_(vel_rows, rho_cols)]) > 0  # the softening does couple them
     err = _column_errors(d_an, d_fd)
     assert err.max() < COLUMN_RTOL, (err[rho_cols].max(), err[~rho_cols].max())
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_softening_grad_h_force_blocks_approximate_its_derivative(dim, monkeypatch):
+    # The grad-h force of adaptive softening (gravity/softening_terms.py) has the pressure
+    # term's blocks with P_zeta = zeta rho^2/2, dP_zeta/drho at fixed Z; the dependence of
+    # Z_k = sum_j m_j dpsi_kj/deps on h and on the positions is left out, so the blocks are
+    # approximate: on this unrelaxed set (the term is large here: few particles, random
+    # velocities) the matrix's relative error is 2.3e-2 (2D) / 2.4e-2 (3D) with the blocks
+    # and 7.5e-2 / 0.149 without them (measured).  Exact columns are not needed: the
+    # Newton-Krylov solver's products are finite differences of the residual itself.
+    monkeypatch.setattr(sys.modules[__name__], "STEP_RHO", 1e-7)  # as in the test above
+    p, periods, k = _particles(dim, periodic=False)
+    nl = _all_pairs_list(p, periods, dim)
+    with_terms = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
+    d_fd = _fd_jacobian(with_terms, p, nl, DXDV)
+    d_an = _analytic(with_terms, p, nl, DXDV).rate_matrix().toarray()
+    without = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None, grad_h_terms=False),
+                      grad_h=False)
+    d_without = _analytic(without, p, nl, DXDV).rate_matrix().toarray()
+    err = np.linalg.norm(d_an - d_fd) / np.linalg.norm(d_fd)
+    err_without = np.linalg.norm(d_without - d_fd) / np.linalg.norm(d_fd)
+    assert err < 3e-2 and err < err_without / 3, (err, err_without)
 
 
 def _reference_dense(jac, offsets, indices, nvar):

@@ -82,7 +82,8 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
 
     Gravity is direct summation unless the scene declares the parameters
     ``gravity`` ("direct" | "tree") and ``opening_angle``; its Newton-matrix blocks are the
-    neighbour pairs' unless the scene declares ``gravity_jacobian``."""
+    neighbour pairs' unless the scene declares ``gravity_jacobian``; adaptive softening has
+    its grad-h terms unless the scene's ``softening_grad_h`` is false."""
     kernel = get_kernel(values["kernel"], dim)
     pair_terms = []
     if "continuity" in terms:
@@ -97,5 +98,6 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
     if "gravity" in terms:  # scenes without a ``gravity`` parameter sum directly
         gravity = make_gravity(values.get("gravity", "direct"), kernel, g_const, softening,
                                values.get("opening_angle", DEFAULT_OPENING_ANGLE),
-                               jacobian=values.get("gravity_jacobian", "near"))
+                               jacobian=values.get("gravity_jacobian", "near"),
+                               grad_h_terms=values.get("softening_grad_h", True))
     return Physics(kernel, domain.box_lengths(), eos, tuple(pair_terms), gravity, values["grad_h"])

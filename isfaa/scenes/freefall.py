@@ -29,6 +29,8 @@ class FreeFall(Scene):
         "g_const": Param(1.0, float, "length^3/(mass time^2)", "gravitational constant G", positive=True),
         "softening": Param(None, float, "length", "fixed gravitational softening (none = adaptive, h)",
                            positive=True, optional=True),
+        "softening_grad_h": Param(True, bool, "", "adaptive softening: the force of its change with h (Price & Monaghan "
+                                  "2007), which keeps the energy conserved as the density changes"),
         "t_end": Param(0.45, float, "time", "end time (0.9 t_c at the defaults)", positive=True),
         "snap_dt": Param(0.05, float, "time", "simulated time between snapshots", positive=True),
         "force_factor": Param(0.1, float, "", "factor C_f in dt_force = C_f sqrt(h/|a|)", positive=True),

@@ -50,6 +50,8 @@ WHITE_DWARF_PARAMS = {
                      "the mean ion, Potekhin & Chabrier 2000) to the stellar EOS"),
     "softening": Param(None, float, "cm", "fixed gravitational softening (none = adaptive, h)",
                        positive=True, optional=True),
+    "softening_grad_h": Param(True, bool, "", "adaptive softening: the force of its change with h (Price & Monaghan "
+                              "2007), which keeps the energy conserved as the density changes"),
     "gravity": Param("tree", str, "", "self-gravity solver: Barnes-Hut tree or direct summation",
                      choices=("tree", "direct")),
     "opening_angle": Param(DEFAULT_OPENING_ANGLE, float, "", "tree opening angle (rms force error "
@@ -133,8 +135,8 @@ WHITE_DWARF_PARAMS = {
 
 # everything that changes the relaxed particle model (the cache key)
 MODEL_KEYS = ("mass", "composition", "temperature", "n", "eos", "coulomb", "kernel", "eta", "alpha",
-              "beta", "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "gravity",
-              "opening_angle", "relax_tol", "seed", "courant", "force_factor")
+              "beta", "visc_eps", "balsara", "alpha_switch", "alpha_min", "grad_h", "softening", "softening_grad_h",
+              "gravity", "opening_angle", "relax_tol", "seed", "courant", "force_factor")
 
 
 @dataclass(frozen=True)

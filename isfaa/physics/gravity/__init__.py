@@ -15,17 +15,18 @@ __all__ = ["JACOBIANS", "DirectGravity", "SoftenedGravity", "SofteningTable", "T
 
 def make_gravity(solver: str, kernel, g_const: float = 1.0, softening: float | None = None,
                  opening_angle: float = DEFAULT_OPENING_ANGLE, *, fallback_to_direct: bool = False,
-                 jacobian: str = "near"):
+                 jacobian: str = "near", grad_h_terms: bool = True):
     """The gravity solver named ``solver`` ("direct" or "tree").
 
     ``opening_angle`` is used by the tree only; ``jacobian``: the Newton matrix's gravity
-    blocks (``"near"`` | ``"spherical"``, ``SoftenedGravity``).  The tree is 3D only: for a 2D kernel it
+    blocks (``"near"`` | ``"spherical"``, ``SoftenedGravity``); ``grad_h_terms``: the adaptive
+    softening's energy-conserving force (``softening_terms.py``).  The tree is 3D only: for a 2D kernel it
     raises, unless ``fallback_to_direct`` asks for DirectGravity instead.
     """
     if solver == "direct":
-        return DirectGravity(kernel, g_const, softening, jacobian=jacobian)
+        return DirectGravity(kernel, g_const, softening, jacobian=jacobian, grad_h_terms=grad_h_terms)
     if solver == "tree":
         if kernel.dim != 3 and fallback_to_direct:
-            return DirectGravity(kernel, g_const, softening, jacobian=jacobian)
-        return TreeGravity(kernel, g_const, softening, opening_angle, jacobian=jacobian)
+            return DirectGravity(kernel, g_const, softening, jacobian=jacobian, grad_h_terms=grad_h_terms)
+        return TreeGravity(kernel, g_const, softening, opening_angle, jacobian=jacobian, grad_h_terms=grad_h_terms)
     raise ValueError(f"unknown gravity solver {solver!r}; allowed: {', '.join(repr(s) for s in SOLVERS)}")

@@ -16,6 +16,8 @@ from ...kernels.kernel import Kernel
 from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
+from .softening_terms import softening_pseudo_pressure
+from ..terms.pressure import pressure_jacobian, pressure_omega_terms, pressure_rates
 from .tidal import add_spherical_far_field, direct_tidal
 
 
@@ -109,6 +111,8 @@ class SoftenedGravity(ABC):
     near-field Jacobian.  Subclasses provide ``accelerations(pos, mass, eps, periods)``.
 
     ``softening``: None = adaptive (eps_i = h_i, kernel-consistent), else a fixed length.
+    ``grad_h_terms``: with adaptive softening and h following the evolved density, add the
+    force that makes the energy of a changing softening conservative (``softening_terms.py``).
     ``jacobian``: the Newton matrix's gravity blocks, ``"near"`` (neighbour-list pairs) or
     ``"spherical"`` (also a spherical far field on each particle's own block).
     """
@@ -117,6 +121,7 @@ class SoftenedGravity(ABC):
     g_const: float = 1.0
     softening: float | None = None
     jacobian: str = field(default="near", kw_only=True)
+    grad_h_terms: bool = field(default=True, kw_only=True)
 
     def __post_init__(self) -> None:
         softening_table(self.kernel)  # validates the dimension, builds the table once
@@ -143,6 +148,24 @@ class SoftenedGravity(ABC):
         rates.acc += acc
         rates.potential[:] = phi
         ctx.gravity_acc = acc
+        if self._softening_moves(ctx):
+            p = ctx.particles
+            pressure_rates(p.pos, p.vel, p.mass, p.rho, self._pseudo_pressure(ctx), ctx.omega, ctx.grad_own,
+                           ctx.grad_nbr, ctx.offsets, ctx.indices, ctx.periods, rates.acc, rates.du, False)
+
+    def _softening_moves(self, ctx) -> bool:
+        """Whether the grad-h terms of the softening apply: adaptive softening, h = h(rho) of
+        an evolved density, a pair list."""
+        return (self.grad_h_terms and self.softening is None and ctx.h_from_rho
+                and ctx.grad_own is not None)
+
+    def _pseudo_pressure(self, ctx) -> np.ndarray:
+        """P_zeta = zeta rho^2 / 2 per particle (``softening_terms.py``)."""
+        p, tab = ctx.particles, softening_table(self.kernel)
+        out = np.empty(p.n)
+        softening_pseudo_pressure(p.pos, p.mass, p.rho, p.h, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
+                                  tab.force, tab.potential, tab.potential_slope, tab.q_max, out)
+        return out
 
     def _pull(self, ctx, eps):
         p = ctx.particles
@@ -176,6 +199,22 @@ class SoftenedGravity(ABC):
             pull = ctx.gravity_acc if getattr(ctx, "gravity_acc", None) is not None else self._pull(ctx, eps)[0]
             centre = np.average(p.pos, axis=0, weights=p.mass)
             add_spherical_far_field(p.pos, centre, tidal_far, pull - acc_near, dxdv, jac.blocks, jac.diag_slot)
+        if self._softening_moves(ctx):
+            self._add_softening_terms_jacobian(ctx, jac, dxdv)
+
+    def _add_softening_terms_jacobian(self, ctx, jac, dxdv: float) -> None:
+        """The pseudo-pressure force's blocks through the pressure term's loops, with
+        dP_zeta/drho = (1 - 1/d) P_zeta/rho (h rho ~ rho^(1 - 1/d) at fixed Z: Z's own
+        dependence on h and on the positions is left out) and its Omega chain rule."""
+        p, k = ctx.particles, ctx.kernel
+        pz = self._pseudo_pressure(ctx)
+        pressure_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, pz, (1.0 - 1.0 / p.dim) * pz / p.rho,
+                          np.zeros(p.n), ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
+                          jac.blocks, jac.diag_slot, jac.pair_slot, False)
+        if ctx.omega_derivs is not None:
+            pressure_omega_terms(p.pos, p.vel, p.mass, p.rho, p.h, pz, ctx.omega, ctx.grad_own, ctx.grad_nbr,
+                                 ctx.omega_derivs[0], ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
+                                 ctx.omega_coef, jac.blocks, jac.diag_slot, jac.pair_slot, False)
 
 
 @dataclass(frozen=True)

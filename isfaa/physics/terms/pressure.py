@@ -21,7 +21,9 @@ from ...neighbours.geometry import separation
 
 @nb.njit(cache=True, parallel=True)
 def pressure_rates(pos, vel, mass, rho, pressure, omega, grad_own, grad_nbr, offsets, indices, periods,
-                   acc, du):
+                   acc, du, heating=True):
+    """Add the force to ``acc`` and, with ``heating``, the pdV work to ``du`` (``heating=False``:
+    a pseudo-pressure that does no work on u, ``gravity/softening_terms.py``)."""
     n, dim = pos.shape
     for i in nb.prange(n):
         dx = np.empty(dim)
@@ -39,7 +41,8 @@ def pressure_rates(pos, vel, mass, rho, pressure, omega, grad_own, grad_nbr, off
             work += mass[j] * grad_own[e] * vdotr
         for a in range(dim):
             acc[i, a] += a_i[a]
-        du[i] += pi * work
+        if heating:
+            du[i] += pi * work
 
 
 @dataclass(frozen=True)
@@ -67,7 +70,7 @@ class PressureForce:
 
 @nb.njit(cache=True, parallel=True)
 def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad_nbr, dom_drho, offsets, indices,
-                         periods, kind, sigma, dxdv, coef, blocks, diag_slot, pair_slot):
+                         periods, kind, sigma, dxdv, coef, blocks, diag_slot, pair_slot, heating=True):
     """The grad-h factors' part of the pressure Jacobian.  With A = P/(Omega rho^2):
     coef[i] += d(dv_i/dt, du_i/dt)/dOmega_i = -(own-side acceleration, heating)/Omega_i (for
     ``add_omega_chain_rule``); and, added here to blocks (i, i) and (i, j), a_i's dependence
@@ -109,13 +112,15 @@ def pressure_omega_terms(pos, vel, mass, rho, h, pressure, omega, grad_own, grad
             for b in range(dim):
                 blocks[di, a, b] += own[a, b]
             coef[i, a] -= a_own[a] / omega[i]
-        coef[i, dim] -= ai * work / omega[i]
+        if heating:
+            coef[i, dim] -= ai * work / omega[i]
 
 
 @nb.njit(cache=True, parallel=True)
 def pressure_jacobian(pos, vel, mass, rho, h, omega, pressure, dp_drho, dp_du, offsets, indices, periods,
-                      kind, sigma, dxdv, blocks, diag_slot, pair_slot):
-    """d(dv_i/dt, du_i/dt)/d(v, u, rho) of particles i and j, Omega held fixed.
+                      kind, sigma, dxdv, blocks, diag_slot, pair_slot, heating=True):
+    """d(dv_i/dt, du_i/dt)/d(v, u, rho) of particles i and j, Omega held fixed (the u row only
+    with ``heating``).
 
     With A = P/(Omega rho^2): dA/drho = P_rho/(Omega rho^2) - 2 P/(Omega rho^3), dA/du = P_u/(Omega rho^2);
     C = A_i G_i + A_j G_j,  d(C dx)/d dx = C I + (dC/dr) dx dx^T / r.
@@ -161,13 +166,16 @@ def pressure_jacobian(pos, vel, mass, rho, h, omega, pressure, dp_drho, dp_du, o
                 own[a, iu] -= m * da_i_u * g_i * dx[a]
                 blocks[sj, a, ir] -= m * (da_j_rho * g_j + a_j * gh_j * dh_j) * dx[a]
                 blocks[sj, a, iu] -= m * da_j_u * g_j * dx[a]
-            for b in range(dim):
-                v_b = vel[i, b] - vel[j, b]
-                d = a_i * m * (dx[b] * g_i + dxdv * (v_b * g_i + (w * gr_i * dx[b] / r if r > 0 else 0.0)))
-                own[iu, b] += d
-                blocks[sj, iu, b] -= d
+            if heating:
+                for b in range(dim):
+                    v_b = vel[i, b] - vel[j, b]
+                    d = a_i * m * (dx[b] * g_i + dxdv * (v_b * g_i + (w * gr_i * dx[b] / r if r > 0 else 0.0)))
+                    own[iu, b] += d
+                    blocks[sj, iu, b] -= d
         own[iu, ir] += da_i_rho * s_sum + a_i * s_h * dh_i
         own[iu, iu] += da_i_u * s_sum
+        if not heating:
+            own[iu, :] = 0.0
         di = diag_slot[i]
         for a in range(dim + 1):
             for b in range(dim + 2):
