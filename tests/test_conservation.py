@@ -109,10 +109,11 @@ def _gravity_energy_rate(kernel, p, periods, nl, grad_h_terms, step=1e-5):
 def test_adaptive_softening_conserves_energy_with_its_grad_h_terms(name, dim):
     # Softening eps_i = h_i(rho_i) changes E_pot as rho changes; the grad-h (zeta) force of
     # Price & Monaghan (2007) returns that change, so sum m v.a + dE_pot/dt = 0 for any
-    # configuration (gravity/softening_terms.py).  1e-6: the central difference's error
-    # (measured 4e-9 to 1.3e-8 of the work); without the terms 7.0e-3 (2D) to 5.6 (3D) of
-    # the work is missing on these random sets (measured), which the last assertion keeps
-    # in sight.
+    # configuration (gravity/softening_terms.py).  1e-6: measured 3e-9 (2D) to 1.6e-7 (3D)
+    # of the work, the 3D floor (1.2e-7 for steps 1e-6 to 1e-5) being the tabulated
+    # d psi/d eps against the derivative of the tabulated potential (~3e-8 of a term that is
+    # 2-6x the work on these sets); without the terms 7.0e-3 (2D) to 5.6 (3D) of the work
+    # is missing (measured), which the last assertion keeps in sight.
     kernel, p, periods, nl = random_particles(name, dim, periodic=False, seed=20 + dim)
     work, de_pot = _gravity_energy_rate(kernel, p, periods, nl, grad_h_terms=True)
     assert abs(work) > 0.0

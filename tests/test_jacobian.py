@@ -19,8 +19,10 @@ from isfaa.particles.particle_set import ParticleSet
 from isfaa.physics.assembly import Physics
 from isfaa.physics.density import consistent_density
 from isfaa.physics.eos import IdealGas
-from isfaa.physics.gravity import DirectGravity
+from isfaa.physics.gravity import DirectGravity, softening_table
+from isfaa.physics.gravity.softening_terms import _dpsi_deps_derivatives
 from isfaa.physics.jacobian import BlockJacobian
+from isfaa.physics.pairs import gradient_factors
 from isfaa.physics.terms import ArtificialViscosity, Continuity, PressureForce
 from isfaa.timing import Timers
 
@@ -256,27 +258,55 @@ def test_adaptive_softening_gravity_jacobian_has_its_density_columns(dim, monkey
     assert err.max() < COLUMN_RTOL, (err[rho_cols].max(), err[~rho_cols].max())
 
 
+def _softening_second_ring(p, nl, k, dxdv):
+    """What the Newton matrix leaves out of the softening's grad-h force (its blocks stop at
+    the first ring, ``softening_terms.softening_z_jacobian``): in a_i's neighbour-side term
+    R_ij Z_j, R_ij = -m_j G_j r_ij c_j, c_j = -h_j/(2 d rho_j) (Omega = 1), the dependence of
+    Z_j = sum_l m_l D(r_jl, eps_jl) on x_l and rho_l of j's other neighbours l, with x_j's
+    share of those pairs.  Written out pair by pair, independently of the numba loops."""
+    n, dim = p.pos.shape
+    nvar, tab = dim + 2, softening_table(k)
+    _, grad_nbr, _ = gradient_factors(p.pos, p.mass, p.rho, p.h, nl.offsets, nl.indices, np.zeros(dim),
+                                      k.kind, k.sigma, False)
+    c, dh = -p.h / (2 * dim * p.rho), -p.h / (dim * p.rho)
+    out = np.zeros((n * nvar, n * nvar))
+    for i in range(n):
+        rows = slice(i * nvar, i * nvar + dim)
+        for e in range(nl.offsets[i], nl.offsets[i + 1]):
+            j = nl.indices[e]
+            r_ij = -p.mass[j] * grad_nbr[e] * (p.pos[i] - p.pos[j]) * c[j]
+            for m in set(range(n)) - {i, j}:
+                dx = p.pos[j] - p.pos[m]
+                r, ep = np.linalg.norm(dx), 0.5 * (p.h[j] + p.h[m])
+                if r >= tab.q_max * ep:
+                    continue
+                d_r, d_e = _dpsi_deps_derivatives(r, ep, dim, tab.potential_eps_derivative,
+                                                  tab.potential_eps_derivative_slope, tab.q_max)
+                dz_dxm = -p.mass[m] * d_r * dx / r  # d Z_j / d x_m; x_j gets minus it
+                out[rows, m * nvar:m * nvar + dim] += np.outer(r_ij, dz_dxm) * dxdv
+                out[rows, j * nvar:j * nvar + dim] -= np.outer(r_ij, dz_dxm) * dxdv
+                out[rows, m * nvar + dim + 1] += r_ij * p.mass[m] * 0.5 * d_e * dh[m]
+    return out
+
+
 @pytest.mark.parametrize("dim", [2, 3])
-def test_softening_grad_h_force_blocks_approximate_its_derivative(dim, monkeypatch):
-    # The grad-h force of adaptive softening (gravity/softening_terms.py) has the pressure
-    # term's blocks with P_zeta = zeta rho^2/2, dP_zeta/drho at fixed Z; the dependence of
-    # Z_k = sum_j m_j dpsi_kj/deps on h and on the positions is left out, so the blocks are
-    # approximate: on this unrelaxed set (the term is large here: few particles, random
-    # velocities) the matrix's relative error is 2.3e-2 (2D) / 2.4e-2 (3D) with the blocks
-    # and 7.5e-2 / 0.149 without them (measured).  Exact columns are not needed: the
-    # Newton-Krylov solver's products are finite differences of the residual itself.
+def test_softening_grad_h_force_jacobian_is_exact_up_to_its_second_ring(dim, monkeypatch):
+    # The grad-h force of adaptive softening (gravity/softening_terms.py): its blocks at
+    # fixed Z (the pressure loops) plus Z's dependence on positions and rho in the first
+    # ring, with grad_h=False (Omega = 1).  Adding the second ring written out independently
+    # (above) must give the FD matrix column by column (measured max error 1.1e-7 in 2D,
+    # 1.4e-7 in 3D); without it the matrix is off by 6.3e-3 / 5.2e-3 (the second ring's
+    # share on this unrelaxed set), and without the force's blocks at all by 7.5e-2 / 0.149.
     monkeypatch.setattr(sys.modules[__name__], "STEP_RHO", 1e-7)  # as in the test above
     p, periods, k = _particles(dim, periodic=False)
     nl = _all_pairs_list(p, periods, dim)
-    with_terms = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
-    d_fd = _fd_jacobian(with_terms, p, nl, DXDV)
-    d_an = _analytic(with_terms, p, nl, DXDV).rate_matrix().toarray()
-    without = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None, grad_h_terms=False),
-                      grad_h=False)
-    d_without = _analytic(without, p, nl, DXDV).rate_matrix().toarray()
-    err = np.linalg.norm(d_an - d_fd) / np.linalg.norm(d_fd)
-    err_without = np.linalg.norm(d_without - d_fd) / np.linalg.norm(d_fd)
-    assert err < 3e-2 and err < err_without / 3, (err, err_without)
+    phys = Physics(k, periods, None, (Continuity(),), DirectGravity(k, 1.0, None), grad_h=False)
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    err = _column_errors(d_an + _softening_second_ring(p, nl, k, DXDV), d_fd)
+    assert err.max() < COLUMN_RTOL, err.max()
+    first_ring_only = np.linalg.norm(d_an - d_fd) / np.linalg.norm(d_fd)
+    assert 1e-3 < first_ring_only < 2e-2  # the second ring is real, and small
 
 
 def _reference_dense(jac, offsets, indices, nvar):

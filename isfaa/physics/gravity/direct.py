@@ -16,7 +16,7 @@ from ...kernels.kernel import Kernel
 from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
-from .softening_terms import softening_pseudo_pressure
+from .softening_terms import softening_pseudo_pressure, softening_z_jacobian
 from ..terms.pressure import pressure_jacobian, pressure_omega_terms, pressure_rates
 from .tidal import add_spherical_far_field, direct_tidal
 
@@ -156,15 +156,15 @@ class SoftenedGravity(ABC):
     def _softening_moves(self, ctx) -> bool:
         """Whether the grad-h terms of the softening apply: adaptive softening, h = h(rho) of
         an evolved density, a pair list."""
-        return (self.grad_h_terms and self.softening is None and ctx.h_from_rho
-                and ctx.grad_own is not None)
+        return (self.grad_h_terms and self.softening is None and getattr(ctx, "h_from_rho", False)
+                and getattr(ctx, "grad_own", None) is not None)
 
     def _pseudo_pressure(self, ctx) -> np.ndarray:
         """P_zeta = zeta rho^2 / 2 per particle (``softening_terms.py``)."""
         p, tab = ctx.particles, softening_table(self.kernel)
         out = np.empty(p.n)
         softening_pseudo_pressure(p.pos, p.mass, p.rho, p.h, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
-                                  tab.force, tab.potential, tab.potential_slope, tab.q_max, out)
+                                  tab.potential_eps_derivative, tab.potential_eps_derivative_slope, tab.q_max, out)
         return out
 
     def _pull(self, ctx, eps):
@@ -203,11 +203,16 @@ class SoftenedGravity(ABC):
             self._add_softening_terms_jacobian(ctx, jac, dxdv)
 
     def _add_softening_terms_jacobian(self, ctx, jac, dxdv: float) -> None:
-        """The pseudo-pressure force's blocks through the pressure term's loops, with
-        dP_zeta/drho = (1 - 1/d) P_zeta/rho (h rho ~ rho^(1 - 1/d) at fixed Z: Z's own
-        dependence on h and on the positions is left out) and its Omega chain rule."""
+        """The pseudo-pressure force's blocks: through the pressure term's loops at fixed Z
+        (dP_zeta/drho = (1 - 1/d) P_zeta/rho, h rho ~ rho^(1 - 1/d)) with its Omega chain
+        rule, and Z's own dependence on the positions and on h (``softening_z_jacobian``)."""
         p, k = ctx.particles, ctx.kernel
         pz = self._pseudo_pressure(ctx)
+        tab = softening_table(self.kernel)
+        softening_z_jacobian(p.pos, p.mass, p.rho, p.h, ctx.omega, ctx.grad_own, ctx.grad_nbr, ctx.offsets,
+                             ctx.indices, ctx.periods, self.g_const, tab.potential_eps_derivative,
+                             tab.potential_eps_derivative_slope, tab.q_max, dxdv, jac.blocks, jac.diag_slot,
+                             jac.pair_slot)
         pressure_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, pz, (1.0 - 1.0 / p.dim) * pz / p.rho,
                           np.zeros(p.n), ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
                           jac.blocks, jac.diag_slot, jac.pair_slot, False)

@@ -32,6 +32,10 @@ class SofteningTable:
     force: np.ndarray      # M(q) / q^dim on the nodes (finite at q = 0)
     potential: np.ndarray  # Phi(q) (3D) or Psi(q) (2D) on the nodes
     potential_slope: np.ndarray  # its derivative in q, for Hermite interpolation
+    # d p/d eps of the pair potential p (``pair_law.softened_pair``) times eps^(d-1), a function of
+    # q alone: Phi(q) - M(q)/q (3D), 2 (1 - M(q)) (2D); zero for q >= 2 (``softening_terms.py``)
+    potential_eps_derivative: np.ndarray
+    potential_eps_derivative_slope: np.ndarray  # its derivative in q, -4 pi q W(q, 1) in both
 
 
 def _enclosed_mass(kernel: Kernel, q: np.ndarray) -> np.ndarray:
@@ -58,6 +62,9 @@ def softening_table(kernel: Kernel) -> SofteningTable:
     tail = cumulative_simpson(integrand[::-1], x=-q[::-1], initial=0.0)[::-1]  # int_q^2
     if d == 3:
         potential, slope = 1.0 / kernel.support + tail, -integrand
+        eps_derivative = potential - force * q**2  # M/q = (M/q^3) q^2, 0 at q = 0
     else:
         potential, slope = np.log(kernel.support) - tail, integrand
-    return SofteningTable(d, kernel.support, force, potential, slope)
+        eps_derivative = 2.0 * (1.0 - mass)
+    eps_slope = -4.0 * np.pi * q * kernel_w(kernel, q, 1.0)  # -M'/q (3D), -2 M' (2D)
+    return SofteningTable(d, kernel.support, force, potential, slope, eps_derivative, eps_slope)
