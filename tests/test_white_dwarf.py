@@ -507,16 +507,17 @@ def test_accretion_summary_holds_the_hydrostatic_sequence_of_its_final_mass(tmp_
     assert s["model_rho_c_ratio"] == pytest.approx(1.18e8 / 7.83e7, rel=1e-2)
 
 
-def test_accretion_energy_budget_takes_out_what_the_loads_added(tmp_path):
+@pytest.mark.parametrize("softening", [{"softening": 6e7}, {}], ids=["fixed", "adaptive"])
+def test_accretion_energy_budget_takes_out_what_the_loads_added(tmp_path, softening):
     # Each accretion load changes E_tot (mass added at the surface: bound, E falls); the run
     # records the sum as e_sources, so E_tot - E_tot(0) - e_sources is the integrator's own
-    # drift.  With a fixed softening the SPH equations conserve energy, and the unrelaxed
-    # 500-particle star under 1e-5 x 1e11 Msun/yr for 0.3 s (batched loads) measured
-    # e_sources -7.8e-3 |E_grav|, drift 1.2e-5 (KDK's error on the star's fall).  Tolerance
-    # 1e-4: eight times that, 80 times below the loads' energy.  (With the adaptive softening
-    # epsilon = h the drift is 1.6e-3: its dh/dt terms are not in the forces, see
-    # docs/measurements.md.)
-    rec = _stopped_accretion(tmp_path, "energy", mdot=1e-5, t_end=0.3, snap_dt=0.1, softening=6e7)
+    # drift.  The SPH equations conserve energy with a fixed softening, and with the adaptive
+    # one (epsilon = h, the default) through its grad-h force; the unrelaxed 500-particle
+    # star under 1e-5 x 1e11 Msun/yr for 0.3 s (batched loads) measured e_sources -7.8e-3
+    # |E_grav| and a drift of 1.2e-5 (fixed) / 2.5e-5 (adaptive): KDK's error on the star's fall.
+    # Tolerance 1e-4: 4-8 times that, 80 times below the loads' energy.  (Without the
+    # grad-h force, softening_grad_h=false, the adaptive run drifts 1.6e-3.)
+    rec = _stopped_accretion(tmp_path, "energy", mdot=1e-5, t_end=0.3, snap_dt=0.1, **softening)
     series = rec.arrays()
     e_grav = abs(series["e_pot"][0])
     drift = series["e_tot"] - series["e_tot"][0] - series["e_sources"]
