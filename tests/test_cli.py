@@ -194,13 +194,16 @@ def test_unrelaxed_star_is_an_error_nothing_written(tmp_path, capsys, monkeypatc
 def test_gravity_snapshots_carry_potential_and_acceleration_of_their_state(tmp_path):
     """GADGET-2's optional Potential and Acceleration blocks, as the integrator evaluated them.
     An implicit step's rates are those of its solution, so re-evaluated from the snapshot's
-    own positions, masses and smoothing lengths they agree to round-off (the free fall has
-    gravity as its only force, by direct summation; 2D line masses, so the third column is
-    zero); 1/2 sum m Potential is the time series' e_pot at that time.  (The explicit KDK
+    own positions, densities and smoothing lengths they agree to round-off (the free fall has
+    gravity as its only force: direct summation of 2D line masses, so the third column is
+    zero, and the adaptive softening's grad-h force over the SPH pairs); 1/2 sum m Potential
+    is the time series' e_pot at that time.  (The explicit KDK
     evaluates them before its last half-kick of the density, so with h = h(rho) they differ
     from a re-evaluation at the stored h by ~5e-5 here.)"""
+    from isfaa.neighbours import build_neighbour_list
     from isfaa.run.runfile import read_run
     from isfaa.scenes.registry import get_scene
+    from isfaa.timing import Timers
     out = tmp_path / "ff"
     assert main(["run", "freefall", "--set", "n=200", "--set", "t_end=0.05", "--set", "snap_dt=0.05",
                  "--set", "integrator=implicit", "--out", str(out), "--quiet"]) == 0
@@ -208,8 +211,10 @@ def test_gravity_snapshots_carry_potential_and_acceleration_of_their_state(tmp_p
     p, acc, phi = snap.particles, snap.extra["Acceleration"], snap.extra["Potential"]
     assert acc.shape == (p.n, 3) and phi.shape == (p.n,) and np.all(acc[:, 2] == 0.0)
     rec = read_run(out)
-    gravity = get_scene("freefall").build(rec.parameters).physics.gravity
-    ref_acc, ref_phi = gravity.accelerations(p.pos, p.mass, gravity.softening_lengths(p), np.zeros(2))
+    setup = get_scene("freefall").build(rec.parameters)
+    pairs = build_neighbour_list(p.pos, p.h, setup.physics.periods, setup.domain.lo, skin=0.1, sort_rows=True)
+    rates, _ = setup.physics.rates(p, pairs, Timers())
+    ref_acc, ref_phi = rates.acc, rates.potential
     scale = np.max(np.linalg.norm(ref_acc, axis=1))
     assert np.max(np.abs(acc[:, :2] - ref_acc)) <= 1e-12 * scale
     assert np.max(np.abs(phi - ref_phi)) <= 1e-12 * np.max(np.abs(ref_phi))
