@@ -16,7 +16,7 @@ from ...kernels.kernel import Kernel
 from ...neighbours.geometry import separation
 from .pair_law import pair_force_derivatives, softened_pair
 from .softening import softening_table
-from .softening_terms import softening_pseudo_pressure, softening_z_jacobian
+from .softening_terms import softening_sums, softening_z_jacobian
 from ..terms.pressure import pressure_jacobian, pressure_omega_terms, pressure_rates
 from .tidal import add_spherical_far_field, direct_tidal
 
@@ -159,13 +159,15 @@ class SoftenedGravity(ABC):
         return (self.grad_h_terms and self.softening is None and getattr(ctx, "h_from_rho", False)
                 and getattr(ctx, "grad_own", None) is not None)
 
-    def _pseudo_pressure(self, ctx) -> np.ndarray:
-        """P_zeta = zeta rho^2 / 2 per particle (``softening_terms.py``)."""
+    def _pseudo_pressure(self, ctx, with_h_derivative: bool = False):
+        """P_zeta = zeta rho^2 / 2 = -h rho Z / (2 d) per particle (``softening_terms.py``);
+        with ``with_h_derivative`` the pair (P_zeta, dZ/dh) for the Jacobian."""
         p, tab = ctx.particles, softening_table(self.kernel)
-        out = np.empty(p.n)
-        softening_pseudo_pressure(p.pos, p.mass, p.rho, p.h, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
-                                  tab.potential_eps_derivative, tab.potential_eps_derivative_slope, tab.q_max, out)
-        return out
+        z, dz_dh = np.empty(p.n), np.empty(p.n if with_h_derivative else 0)
+        softening_sums(p.pos, p.mass, p.h, ctx.offsets, ctx.indices, ctx.periods, self.g_const,
+                       tab.potential_eps_derivative, tab.potential_eps_derivative_slope, tab.q_max, z, dz_dh)
+        pz = -p.h * p.rho * z / (2.0 * p.dim)
+        return (pz, dz_dh) if with_h_derivative else pz
 
     def _pull(self, ctx, eps):
         p = ctx.particles
@@ -207,12 +209,12 @@ class SoftenedGravity(ABC):
         (dP_zeta/drho = (1 - 1/d) P_zeta/rho, h rho ~ rho^(1 - 1/d)) with its Omega chain
         rule, and Z's own dependence on the positions and on h (``softening_z_jacobian``)."""
         p, k = ctx.particles, ctx.kernel
-        pz = self._pseudo_pressure(ctx)
+        pz, dz_dh = self._pseudo_pressure(ctx, with_h_derivative=True)
         tab = softening_table(self.kernel)
         softening_z_jacobian(p.pos, p.mass, p.rho, p.h, ctx.omega, ctx.grad_own, ctx.grad_nbr, ctx.offsets,
                              ctx.indices, ctx.periods, self.g_const, tab.potential_eps_derivative,
-                             tab.potential_eps_derivative_slope, tab.q_max, dxdv, jac.blocks, jac.diag_slot,
-                             jac.pair_slot)
+                             tab.potential_eps_derivative_slope, tab.q_max, dz_dh, dxdv, jac.blocks,
+                             jac.diag_slot, jac.pair_slot)
         pressure_jacobian(p.pos, p.vel, p.mass, p.rho, p.h, ctx.omega, pz, (1.0 - 1.0 / p.dim) * pz / p.rho,
                           np.zeros(p.n), ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, dxdv,
                           jac.blocks, jac.diag_slot, jac.pair_slot, False)

@@ -31,22 +31,29 @@ from .pair_law import _lookup_hermite
 
 
 @nb.njit(cache=True, parallel=True)
-def softening_pseudo_pressure(pos, mass, rho, h, offsets, indices, periods, g_const, eps_tab, eps_slope, q_max,
-                              out):
-    """P_zeta_i = zeta_i rho_i^2 / 2 = -G h_i rho_i Z_i / (2 d) into ``out`` (Z_i over the pair list)."""
+def softening_sums(pos, mass, h, offsets, indices, periods, g_const, eps_tab, eps_slope, q_max, z, dz_dh):
+    """Z_i = sum_j m_j G dpsi(r_ij, eps_ij)/deps over the pair list into ``z`` and, where
+    ``dz_dh`` has one entry per particle (the Jacobian), dZ_i/dh_i = sum_j m_j G D_e/2 into it."""
     n, dim = pos.shape
+    with_dh = dz_dh.size == n
     for i in nb.prange(n):
         dx = np.empty(dim)
-        z = 0.0
+        zi = 0.0
+        di = 0.0
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             r2 = separation(pos, i, j, periods, dx)
             ep = 0.5 * (h[i] + h[j])
             if r2 >= (q_max * ep) ** 2:
                 continue
-            t = _lookup_hermite(eps_tab, eps_slope, np.sqrt(r2) / ep, q_max)
-            z += mass[j] * (t / (ep * ep) if dim == 3 else t / ep)
-        out[i] = -g_const * h[i] * rho[i] * z / (2.0 * dim)
+            r = np.sqrt(r2)
+            t = _lookup_hermite(eps_tab, eps_slope, r / ep, q_max)
+            zi += mass[j] * (t / (ep * ep) if dim == 3 else t / ep)
+            if with_dh:
+                di += 0.5 * mass[j] * _dpsi_deps_derivatives(r, ep, dim, eps_tab, eps_slope, q_max)[1]
+        z[i] = g_const * zi
+        if with_dh:
+            dz_dh[i] = g_const * di
 
 
 @nb.njit(cache=True, inline="always")
@@ -71,7 +78,7 @@ def _dpsi_deps_derivatives(r, ep, dim, eps_tab, eps_slope, q_max):
 
 @nb.njit(cache=True, parallel=True)
 def softening_z_jacobian(pos, mass, rho, h, omega, grad_own, grad_nbr, offsets, indices, periods, g_const,
-                         eps_tab, eps_slope, q_max, dxdv, blocks, diag_slot, pair_slot):
+                         eps_tab, eps_slope, q_max, s_h, dxdv, blocks, diag_slot, pair_slot):
     """The pseudo-pressure force's dependence on Z (A_k = P_zeta_k/(Omega_k rho_k^2) = c_k Z_k,
     c_k = -h_k/(2 d Omega_k rho_k), G in Z), added to the blocks of the Newton matrix:
 
@@ -81,20 +88,10 @@ def softening_z_jacobian(pos, mass, rho, h, omega, grad_own, grad_nbr, offsets, 
         own share of the positions (dZ_j/dx_i = -dZ_j/dx_j|pair = m_i D_r r_ij/r).
 
     Z_j's dependence on j's other neighbours (second ring) is left out, as Omega_j's in the
-    pressure term, so translations stay exact.  dh/drho = -h/(d rho)."""
+    pressure term, so translations stay exact.  ``s_h``: dZ_k/dh_k
+    (``softening_sums``); dh/drho = -h/(d rho)."""
     n, dim = pos.shape
     ir = dim + 1
-    s_h = np.zeros(n)  # dZ_k/dh_k
-    for i in nb.prange(n):
-        dx = np.empty(dim)
-        acc = 0.0
-        for e in range(offsets[i], offsets[i + 1]):
-            j = indices[e]
-            r2 = separation(pos, i, j, periods, dx)
-            ep = 0.5 * (h[i] + h[j])
-            if r2 < (q_max * ep) ** 2:
-                acc += 0.5 * mass[j] * _dpsi_deps_derivatives(np.sqrt(r2), ep, dim, eps_tab, eps_slope, q_max)[1]
-        s_h[i] = g_const * acc
     for i in nb.prange(n):
         dx = np.empty(dim)
         f_own = np.zeros(dim)    # -sum_j m_j G_i r_ij
