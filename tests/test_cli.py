@@ -30,6 +30,8 @@ def _listing(path):
     (["run", "sedov", "--config", "{out}/missing.yaml", "--out", "{out}"], ["missing.yaml", "does not exist"]),
     (["run", "sedov", "--set", "nx", "--out", "{out}"], ["key=value"]),
     (["run", "sedov", "--set", "integrator=warp", "--out", "{out}"], ["'integrator'", "explicit"]),
+    (["run", "heat_pulse", "--set", "pulse_width=0.3", "--out", "{out}"], ["'pulse_width'", "box / 5"]),
+    (["run", "heat_pulse", "--set", "conductivity=-1", "--out", "{out}"], ["'conductivity'", "> 0"]),
 ])
 def test_bad_input_exit_2_nothing_written(tmp_path, capsys, argv, words):
     out = tmp_path / "run"

@@ -24,6 +24,8 @@ from isfaa.physics.gravity.softening_terms import _dpsi_deps_derivatives
 from isfaa.physics.jacobian import BlockJacobian
 from isfaa.physics.pairs import gradient_factors
 from isfaa.physics.terms import ArtificialViscosity, Continuity, PressureForce
+from isfaa.physics.terms.conduction import HeatConduction, PowerLawConductivity
+from isfaa.units import K_BOLTZMANN
 from isfaa.timing import Timers
 
 ETA = 1.3
@@ -188,6 +190,36 @@ def test_pair_term_jacobian_matches_finite_differences(dim, names):
     d_fd = _fd_jacobian(phys, p, nl, DXDV)
     # the matrix is not trivially zero: every particle has coupled neighbours
     assert np.count_nonzero(np.linalg.norm(d_fd, axis=0)) >= p.n
+    err = np.where(smooth, _column_errors(d_an, d_fd), 0.0)
+    worst = int(np.argmax(err))
+    assert err.max() < COLUMN_RTOL, (f"column {worst} (particle {worst // (dim + 2)}, unknown "
+                                     f"{worst % (dim + 2)}): relative error {err.max():.2e}")
+
+
+# mu with T = (gamma - 1) mu m_p u / k = u, so that the temperatures are O(1) as the u are
+MU_T_IS_U = K_BOLTZMANN / ((5 / 3 - 1) * 1.67262192e-24)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("names", [("continuity", "conduction"), ("continuity", "pressure", "viscosity", "conduction")],
+                         ids=["conduction", "all"])
+def test_heat_conduction_jacobian_matches_finite_differences(dim, names):
+    """Heat conduction's blocks (T through u and rho, kappa(rho, T), 1/(rho_i rho_j), r_ij
+    through the positions, h through rho) with a power-law conductivity kappa ~ rho^-1 T^(5/2),
+    so that every column of the term is exercised; continuity on, so h follows rho."""
+    p, periods, k = _particles(dim, periodic=True)
+    cond = HeatConduction(PowerLawConductivity(0.2, rho_exponent=-1.0, temperature_exponent=2.5))
+    terms = tuple(cond if t == "conduction" else TERMS[t]() for t in names)
+    phys = Physics(k, periods, IdealGas(5 / 3, MU_T_IS_U), terms, None, grad_h=False)
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+    smooth = _smooth_columns(p, nl, periods, DXDV, "viscosity" in names)
+    assert np.count_nonzero(~smooth) <= 0.02 * smooth.size
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    u_rows = np.arange(p.n) * (dim + 2) + dim
+    # conduction's share of the u rows is not negligible against the rest (teeth)
+    alone = Physics(k, periods, IdealGas(5 / 3, MU_T_IS_U), (cond,), None, grad_h=False)
+    assert np.linalg.norm(_rates_vec(alone, p, nl)) > 0.1 * np.linalg.norm(_rates_vec(phys, p, nl)[u_rows])
     err = np.where(smooth, _column_errors(d_an, d_fd), 0.0)
     worst = int(np.argmax(err))
     assert err.max() < COLUMN_RTOL, (f"column {worst} (particle {worst // (dim + 2)}, unknown "

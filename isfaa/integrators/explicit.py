@@ -57,7 +57,7 @@ class ExplicitKDK:
         """Nothing to restore on resume: every step's dt follows from the state alone."""
 
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
-        return state_courant_dt(state, self.control)
+        return state_courant_dt(state, self.control, self.physics.propagates_sound)
 
     @property
     def neighbour_builds(self) -> int:
@@ -69,7 +69,7 @@ class ExplicitKDK:
         order = self.neighbours.maybe_sort(state.particles)
         if order is not None:
             permute_rates(state, order)
-        dt_courant, dt_cfl, dt_force = self.courant_dt(state)
+        dt_courant, dt_cfl, dt_force, dt_diff = self.courant_dt(state)
         dt_rho = density_timestep(state.particles.rho, state.rates.drho, self.control)
         dt = min(dt_courant, dt_rho, dt_limit)
         if not np.isfinite(dt) or dt <= 0:
@@ -95,7 +95,7 @@ class ExplicitKDK:
         state.step += 1
         e_pot = 0.5 * float(np.sum(p.mass * r1.potential))
         return StepRecord(state.time, dt, dt_courant, dt_cfl, dt_force, dt_rho, p.kinetic_energy(),
-                          p.internal_energy(), e_pot, p.momentum())
+                          p.internal_energy(), e_pot, p.momentum(), dt_diffusion=dt_diff)
 
     def _set_density(self, p: ParticleSet, rho: np.ndarray) -> None:
         if self.physics.evolves_density:

@@ -42,6 +42,7 @@ class StepRecord:
     e_pot: float
     momentum: np.ndarray
     extra: dict = field(default_factory=dict)
+    dt_diffusion: float = float("nan")  # heat conduction's explicit limit (inf without it)
 
     @property
     def e_tot(self) -> float:
@@ -58,7 +59,7 @@ def permute_rates(state: SimState, order: np.ndarray) -> None:
     """Reorder the stored rates and EOS state after the particles were permuted by ``order``."""
     r = state.rates
     state.rates = Rates(r.drho[order], r.acc[order], r.du[order], r.max_mu[order], r.potential[order],
-                        None if r.div_v is None else r.div_v[order], None if r.curl_v is None else r.curl_v[order])
+                        *(None if f is None else f[order] for f in (r.div_v, r.curl_v, r.diffusivity)))
     if state.eos_state is not None:
         state.eos_state = state.eos_state.permuted(order)
 

@@ -2,8 +2,9 @@
 
 dt_cfl   = C min_i h_i / (c_i + 1.2 (alpha c_i + beta max_j |mu_ij|))   (Monaghan 1992, eq. 10.3)
 dt_force = C_f min_i sqrt(h_i / |a_i|)                                  (Monaghan 1992, eq. 10.4)
-dt_Courant = min(dt_cfl, dt_force) is the unit of the implicit integrator's Courant
-multiple K.  The explicit integrator also limits the fractional density change,
+dt_diff  = C_D min_i h_i^2 / D_i, D_i = kappa_i / (rho_i c_v,i)         (heat conduction only)
+dt_Courant = min(dt_cfl, dt_force, dt_diff) is the unit of the implicit integrator's Courant
+multiple K (the sound speed counts only where a pressure or viscosity term models sound).  The explicit integrator also limits the fractional density change,
 dt_rho = C_rho min_i rho_i / |drho_i/dt|, because the continuity equation can drive the
 density of an isolated particle in an expanding void through zero.
 """
@@ -19,6 +20,7 @@ class TimestepControl:
     courant: float = 0.3
     force_factor: float = 0.25
     density_factor: float = 0.1
+    diffusion_factor: float = 0.1
     alpha: float = 1.0
     beta: float = 2.0
 
@@ -47,8 +49,22 @@ def density_timestep(rho, drho, ctl: TimestepControl) -> float:
     return ctl.density_factor * float(np.min(rho[moving] / rate[moving]))
 
 
-def state_courant_dt(state, ctl: TimestepControl) -> tuple[float, float, float]:
-    """(dt_Courant, dt_cfl, dt_force) of a SimState from its stored rates and EOS state."""
-    cs = None if state.eos_state is None else state.eos_state.sound_speed
+def diffusion_timestep(h, diffusivity, ctl: TimestepControl) -> float:
+    """dt_diff = C_D min h^2 / D (inf without heat conduction).  C_D = 0.1: the explicit
+    scheme on a lattice is stable to ~0.3 with the Wendland C2 kernel of h = 1.2 dx
+    (measured, ``tests/test_conduction.py``)."""
+    if diffusivity is None:
+        return np.inf
+    positive = diffusivity > 0
+    if not np.any(positive):
+        return np.inf
+    return ctl.diffusion_factor * float(np.min(h[positive] ** 2 / diffusivity[positive]))
+
+
+def state_courant_dt(state, ctl: TimestepControl, sound: bool = True) -> tuple[float, float, float, float]:
+    """(dt_Courant, dt_cfl, dt_force, dt_diff) of a SimState from its stored rates and EOS
+    state; ``sound=False`` (no term models sound) leaves the sound speed out of dt_cfl."""
+    cs = None if state.eos_state is None or not sound else state.eos_state.sound_speed
     dt_cfl, dt_force = courant_timestep(state.particles.h, cs, state.rates.max_mu, state.rates.acc, ctl)
-    return min(dt_cfl, dt_force), dt_cfl, dt_force
+    dt_diff = diffusion_timestep(state.particles.h, state.rates.diffusivity, ctl)
+    return min(dt_cfl, dt_force, dt_diff), dt_cfl, dt_force, dt_diff

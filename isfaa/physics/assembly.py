@@ -29,6 +29,7 @@ class Rates:
     potential: np.ndarray  # gravitational potential per unit mass (0 without gravity)
     div_v: np.ndarray | None = None   # SPH velocity divergence and |curl|, when a viscosity
     curl_v: np.ndarray | None = None  # switch needs them (isfaa.physics.terms.viscosity_switch)
+    diffusivity: np.ndarray | None = None  # thermal diffusivity per particle, with heat conduction
 
     @classmethod
     def zeros(cls, n: int, dim: int) -> "Rates":
@@ -90,6 +91,13 @@ class Physics:
             if getattr(term, "alpha_switch", None) is not None:
                 return term.alpha_switch
         return None
+
+    @property
+    def propagates_sound(self) -> bool:
+        """Whether sound waves are modelled (a pressure or viscosity term): only then does the
+        sound speed limit an explicit step (a scene of heat conduction alone, on particles
+        held still, is limited by its diffusion time instead)."""
+        return any(t.name in ("pressure", "viscosity") for t in self.pair_terms)
 
     @property
     def evolves_density(self) -> bool:

@@ -80,7 +80,8 @@ def _newton_options(values: dict) -> NewtonOptions:
 
 def make_integrator(setup: SceneSetup, values: dict):
     control = TimestepControl(courant=values["courant"], force_factor=values["force_factor"],
-                              alpha=values["alpha"], beta=values["beta"])
+                              alpha=values["alpha"], beta=values["beta"],
+                              diffusion_factor=values.get("diffusion_factor", TimestepControl.diffusion_factor))
     if values["integrator"] == "implicit":
         newton = _newton_options(values)
         return ImplicitTheta(setup.physics, setup.domain, control, eta=values["eta"],
@@ -223,7 +224,8 @@ def _row(job, setup, state, step: StepRecord, wall: float = 0.0) -> dict[str, fl
     mom = np.zeros(3)
     mom[: len(step.momentum)] = step.momentum
     row = {"t": step.t, "dt": step.dt, "dt_courant": step.dt_courant, "dt_cfl": step.dt_cfl,
-           "dt_force": step.dt_force, "dt_density": step.dt_density, "dt_over_dt_courant":
+           "dt_force": step.dt_force, "dt_density": step.dt_density, "dt_diffusion": step.dt_diffusion,
+           "dt_over_dt_courant":
            step.dt / step.dt_courant if step.dt_courant > 0 else float("nan"),
            "e_kin": step.e_kin, "e_int": step.e_int, "e_pot": step.e_pot, "e_tot": step.e_tot,
            "momentum_x": mom[0], "momentum_y": mom[1], "momentum_z": mom[2],

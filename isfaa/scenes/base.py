@@ -16,6 +16,7 @@ from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics
 from ..physics.gravity import DEFAULT_OPENING_ANGLE, make_gravity
 from ..physics.terms import ArtificialViscosity, Continuity, PressureForce
+from ..physics.terms.conduction import ConstantConductivity, HeatConduction
 from ..physics.terms.viscosity_switch import make_alpha_switch
 
 
@@ -94,6 +95,8 @@ def make_physics(values: dict[str, Any], dim: int, domain: Domain, terms: tuple[
         switch = make_alpha_switch(values["alpha_switch"], values["alpha"], values["alpha_min"])
         pair_terms.append(ArtificialViscosity(values["alpha"], values["beta"], values["visc_eps"],
                                               values["balsara"], switch))
+    if "conduction" in terms:
+        pair_terms.append(HeatConduction(ConstantConductivity(values["conductivity"])))
     gravity = None
     if "gravity" in terms:  # scenes without a ``gravity`` parameter sum directly
         gravity = make_gravity(values.get("gravity", "direct"), kernel, g_const, softening,

@@ -7,11 +7,12 @@ from importlib.metadata import entry_points
 from ..params import ParameterError
 from .base import Scene
 from .freefall import FreeFall
+from .heat_pulse import HeatPulseScene
 from .sedov import Sedov
 from .wd_accretion import WDAccretion
 from .white_dwarf import WhiteDwarf
 
-BUILTIN = (Sedov, FreeFall, WhiteDwarf, WDAccretion)
+BUILTIN = (Sedov, FreeFall, HeatPulseScene, WhiteDwarf, WDAccretion)
 
 
 def available_scenes() -> dict[str, Scene]:

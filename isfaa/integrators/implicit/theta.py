@@ -131,7 +131,7 @@ class ImplicitTheta:
         state.eos_state = ctx.eos_state
 
     def courant_dt(self, state: SimState) -> tuple[float, float, float]:
-        return state_courant_dt(state, self.control)
+        return state_courant_dt(state, self.control, self.physics.propagates_sound)
 
     def _new_ceiling(self) -> CutCeiling:
         return CutCeiling(self.dt_growth, self.cut_hold, work_ratio=self.regrowth_work_ratio)
@@ -172,7 +172,7 @@ class ImplicitTheta:
     def step(self, state: SimState, dt_limit: float) -> StepRecord:
         self._steps_begun += 1
         self._maybe_sort(state)
-        dt_courant, dt_cfl, dt_force = self.courant_dt(state)
+        dt_courant, dt_cfl, dt_force, dt_diff = self.courant_dt(state)
         target = self.courant_multiple * dt_courant
         dt = min(target, self._ceiling.limit())
         if not np.isfinite(dt) or dt <= 0 or dt_limit <= 0:
@@ -206,7 +206,7 @@ class ImplicitTheta:
                  "list_motion": self._list_motion[0], "list_skin": self._list_motion[1],
                  "step_order": float(self._last_form.order)}
         return StepRecord(state.time, dt, dt_courant, dt_cfl, dt_force, np.inf, p.kinetic_energy(),
-                          p.internal_energy(), e_pot, p.momentum(), extra)
+                          p.internal_energy(), e_pot, p.momentum(), extra, dt_diff)
 
     def _maybe_sort(self, state: SimState) -> None:
         self._steps_since_sort += 1

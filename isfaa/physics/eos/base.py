@@ -18,7 +18,9 @@ class EOSState:
     """Thermodynamic state per particle.
 
     ``temperature`` is None where the EOS defines none (code-unit ideal gas).
-    Derivatives: ``dp_drho`` = (dP/drho)_u, ``dp_du`` = (dP/du)_rho.
+    Derivatives: ``dp_drho`` = (dP/drho)_u, ``dp_du`` = (dP/du)_rho, and where T is defined
+    ``dt_du`` = (dT/du)_rho = 1/c_v and ``dt_drho`` = (dT/drho)_u (what heat conduction's
+    Newton blocks need, ``physics/terms/conduction.py``).
     """
 
     pressure: np.ndarray
@@ -28,12 +30,14 @@ class EOSState:
     temperature: np.ndarray | None = None
     dc_drho: np.ndarray | None = None
     dc_du: np.ndarray | None = None
+    dt_du: np.ndarray | None = None
+    dt_drho: np.ndarray | None = None
 
     def permuted(self, order: np.ndarray) -> "EOSState":
         """The same states with particles reordered by ``order``."""
         return EOSState(*(None if f is None else f[order] for f in
                           (self.pressure, self.sound_speed, self.dp_drho, self.dp_du,
-                           self.temperature, self.dc_drho, self.dc_du)))
+                           self.temperature, self.dc_drho, self.dc_du, self.dt_du, self.dt_drho)))
 
 
 class EOS(Protocol):

@@ -72,7 +72,9 @@ class DegenerateIdeal:
         d2p_e = dp_e / rho * ((5.0 - x * x / s2) / 3.0 - 1.0)
         dc_drho = (d2p_e - self.gamma * g1 * p_e / rho**2) / (2.0 * c)
         dc_du = self.gamma * g1 / (2.0 * c)
-        return EOSState(p, c, dp_drho, dp_du, temp, dc_drho, dc_du)
+        # T = g1 abar m_u (u - u_e(rho)) / k where u exceeds the cold energy (du_e/drho = P_e/rho^2)
+        dt_du = np.where(u_th > 0.0, g1 * self.abar * AMU / K_BOLTZMANN, 0.0)
+        return EOSState(p, c, dp_drho, dp_du, temp, dc_drho, dc_du, dt_du, -dt_du * p_e / rho**2)
 
     def internal_energy(self, rho: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         p_e, _ = self.electrons.pressure(rho)

@@ -30,11 +30,12 @@ class IdealGas:
         g1 = self.gamma - 1.0
         p = g1 * rho * u
         c = np.sqrt(self.gamma * g1 * np.maximum(u, 0.0))
-        temp = None
+        temp = dt_du = dt_drho = None
         if self.mean_molecular_weight is not None:
-            temp = g1 * u * self.mean_molecular_weight * M_PROTON / K_BOLTZMANN
+            per_u = g1 * self.mean_molecular_weight * M_PROTON / K_BOLTZMANN
+            temp, dt_du, dt_drho = per_u * u, np.full(np.shape(u), per_u), np.zeros(np.shape(u))
         dc_du = np.where(u > 0, 0.5 * c / np.where(u > 0, u, 1.0), 0.0)
-        return EOSState(p, c, g1 * u, g1 * rho, temp, np.zeros_like(rho), dc_du)
+        return EOSState(p, c, g1 * u, g1 * rho, temp, np.zeros_like(rho), dc_du, dt_du, dt_drho)
 
     def internal_energy(self, rho: np.ndarray, pressure: np.ndarray) -> np.ndarray:
         return np.asarray(pressure) / ((self.gamma - 1.0) * np.asarray(rho))

@@ -164,7 +164,7 @@ class StellarEOS:
 
     def state(self, rho, u, t_guess=None, ye=None, abar=None) -> EOSState:
         """SPH interface: P, c_s, (dP/drho)_u = P_rho - P_T u_rho/u_T, (dP/du)_rho = P_T/u_T,
-        T, and (dc/drho)_u, (dc/du)_rho (exact derivatives of the interpolant, with
+        T, (dc/drho)_u, (dc/du)_rho, (dT/du)_rho = 1/u_T and (dT/drho)_u = -u_rho/u_T (exact derivatives of the interpolant, with
         c^2 = (dP/drho)_u + P/rho^2 (dP/du)_rho = Gamma1 P / rho).  ``ye`` and ``abar``:
         per-state composition (e.g. accreted matter mixed in), else the EOS's own; the
         electron table depends on rho ye only and the ions on abar, so any mixture of
@@ -183,11 +183,11 @@ class StellarEOS:
             g_k = coupling_coefficient(ye_k, self.composition.abar if abar is None else abar_k)
         self._check_density(r, None if ye is None else ye_k)
         tg = np.zeros_like(r) if t_guess is None else self._flat(t_guess, r)[1][0]
-        res = np.empty((7, r.size))
+        res = np.empty((9, r.size))
         state_kernel(tab, gd, gt, r, uu, ye_k, rgas_k, arad, g_k, tg, res)
         self._check_pressure(res[0], r, res[4])
-        c = [res[k].reshape(shape) for k in range(7)]
-        return EOSState(c[0], c[1], c[2], c[3], c[4], c[5], c[6])
+        c = [res[k].reshape(shape) for k in range(9)]
+        return EOSState(*c)
 
     def cold_energy(self, rho, ye=None, abar=None):
         """(u_c, du_c/drho, d^2u_c/drho^2): the electrons' energy at T = 0 (Chandrasekhar's gas,

@@ -436,7 +436,8 @@ def invert_kernel(tab, gd, gt, rho, target, ye, rgas, arad, gcoef, mode, tguess,
 
 @njit(cache=True, parallel=True, error_model="numpy")
 def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, gcoef, tguess, res):
-    """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho (rows
+    """res[:, k] = P, c, (dP/drho)_u, (dP/du)_rho, T, (dc/drho)_u, (dc/du)_rho, (dT/du)_rho,
+    (dT/drho)_u (rows
     contiguous: res[c] is one field); ``ye``, ``rgas`` = k/(abar m_u) and ``gcoef`` (the
     Coulomb coupling coefficient, 0: no Coulomb term) per state."""
     lt0 = gt[0]
@@ -477,3 +478,5 @@ def state_kernel(tab, gd, gt, rho, u, ye, rgas, arad, gcoef, tguess, res):
         else:
             res[5, k] = 0.0
             res[6, k] = 0.0
+        res[7, k] = 1.0 / et
+        res[8, k] = -q[7] / et
