@@ -12,7 +12,6 @@ from isfaa.physics.assembly import Physics
 from isfaa.physics.density import consistent_density
 from isfaa.physics.eos import IdealGas, StellarEOS, composition_from_spec
 from isfaa.physics.eos.degenerate import DegenerateIdeal
-from isfaa.physics.terms import PressureForce
 from isfaa.physics.terms.conduction import ConstantConductivity, HeatConduction, PowerLawConductivity
 from isfaa.run.runner import plan_run, run_simulation
 from isfaa.timing import Timers
