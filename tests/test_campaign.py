@@ -133,7 +133,7 @@ def test_shipped_campaigns_validate():
 
 
 @pytest.mark.parametrize("name, scenes", [("speed_accuracy", {"white_dwarf"}), ("wd_accretion", {"wd_accretion"}),
-                                         ("wd_speed", {"white_dwarf"})])
+                                         ("wd_speed", {"white_dwarf"}), ("heat_pulse", {"heat_pulse"})])
 def test_white_dwarf_campaigns_validate(name, scenes):
     missing = scenes - set(SCENES)
     if missing:

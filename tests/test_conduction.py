@@ -94,33 +94,35 @@ def _pulse(tmp_path, label, **sets):
 
 def test_heat_pulse_explicit_follows_the_analytic_pulse_and_converges(tmp_path):
     """2D lattice, 32^2 and 64^2 particles, the pulse's width^2 almost doubled (t = 0.6 s).
-    Measured (2026-12-24): max |T - T_exact| / (T_exact - T_0)_peak 1.52 % and 0.71 %, mean
-    0.11 % and 0.054 %, energy 1.2e-16.  The tolerances keep ~1.3x headroom over the
-    measured errors, which come mostly from the lattice: the kernel's discrete second moment,
-    sum_j (m_j / rho_j) G_ij r_ij^2 / (-d), which sets the SPH Laplacian's normalisation, is
-    0.991 for the cubic spline at eta = 1.2 (the heat diffuses ~1 % slowly; peak +0.4 %)."""
+    Measured (2026-12-24): max |T - T_exact| / (T_exact - T_0)_peak 1.08 % and 0.271 %, mean
+    0.084 % and 0.021 %, energy 1.2e-16: second order (128^2: 0.068 %, 0.0052 %); the time
+    step's share is nil (C_D = 0.02 instead of 0.1: 1.06 %).  Tolerances: ~1.3x the measured
+    errors, and a refinement ratio of 0.35 against the measured 0.25.  Without the 1/Omega
+    in Gbar the errors stalled at ~0.5 % (peak +0.4 % at 64^2 and 128^2): the discrete second
+    moment of the cubic spline at eta = 1.2 is 0.991 on this lattice, not 1."""
     coarse = _pulse(tmp_path, "32").summary
     fine = _pulse(tmp_path, "64", nx=64).summary
-    assert coarse["temperature_max_error"] < 0.02 and coarse["temperature_l1_error"] < 1.5e-3
-    assert fine["temperature_max_error"] < 0.55 * coarse["temperature_max_error"]
-    assert fine["temperature_l1_error"] < 0.55 * coarse["temperature_l1_error"]
+    assert coarse["temperature_max_error"] < 0.014 and coarse["temperature_l1_error"] < 1.1e-3
+    assert fine["temperature_max_error"] < 0.35 * coarse["temperature_max_error"]
+    assert fine["temperature_l1_error"] < 0.35 * coarse["temperature_l1_error"]
     assert coarse["energy_rel_error"] < 1e-13 and fine["energy_rel_error"] < 1e-13
 
 
 def test_heat_pulse_implicit_beyond_the_explicit_limit(tmp_path):
     """The explicit step is unstable beyond ~0.3 h^2 / D (measured on the 64^2 lattice: max
-    error 0.72 % at C_D = 0.3, 11 % at 0.4, 18 % at 0.6), as here at C_D = 0.6.  The implicit
+    error 0.29 % at C_D = 0.3, 10 % at 0.4, 20 % at 0.6), as here at C_D = 0.6.  The implicit
     theta = 1/2 step at K = 10 and 100 times the explicit step (0.1 h^2 / D; K = 100 is capped
     by the 0.3 s output interval at 17x) stays as accurate as the explicit run (32^2: max
-    1.52 %, mean 0.11 %): the problem is linear in u for an ideal gas and the Newton blocks
-    are exact, so Newton converges in one iteration (measured residual ~1e-16)."""
+    0.68 % and 0.35 % against explicit 1.08 %, mean 0.065 % and 0.063 % against 0.084 %):
+    the problem is linear in u for an ideal gas and the Newton blocks are exact, so Newton
+    converges in one iteration (measured residual ~1e-16)."""
     unstable = _pulse(tmp_path, "explicit_c06", nx=64, diffusion_factor=0.6).summary
     assert unstable["temperature_max_error"] > 0.1
     for k in (10, 100):
         rec = _pulse(tmp_path, f"implicit_k{k}", integrator="implicit", courant_multiple=k, solver="direct",
                      snap_dt=0.3)
         s, ts = rec.summary, {k_: np.asarray(v) for k_, v in rec.series.items()}
-        assert s["temperature_max_error"] < 0.02 and s["temperature_l1_error"] < 1.5e-3
+        assert s["temperature_max_error"] < 0.014 and s["temperature_l1_error"] < 1.1e-3
         assert s["energy_rel_error"] < 1e-13
         assert np.all(ts["newton_iterations"][1:] == 1)
         assert np.max(ts["dt"][1:]) >= 0.99 * min(k * np.min(ts["dt_diffusion"][1:]), 0.3)

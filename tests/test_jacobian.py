@@ -226,6 +226,26 @@ def test_heat_conduction_jacobian_matches_finite_differences(dim, names):
                                      f"{worst % (dim + 2)}): relative error {err.max():.2e}")
 
 
+def test_heat_conduction_grad_h_jacobian_is_exact_but_for_the_second_ring():
+    """grad_h=True: conduction's Gbar_ij carries G_i / Omega_i and G_j / Omega_j.  Its blocks
+    hold d/dOmega_i through ``add_omega_chain_rule`` and Omega_j through rho_j and the pair's
+    own positions; Omega_j's dependence on j's other neighbours lies outside the pattern (as
+    for the pressure force).  So the u and rho columns are exact, the velocity columns not.
+    Measured (relative 2-norm, theta dt = 0.02, 2D / 3D): u columns 3.7e-12 / 3.6e-12, rho
+    columns 4.2e-8 / 1.8e-11, worst velocity column 0.023 / 0.0047; with conduction's Omega
+    blocks left out (a probe outside the test) rho 0.15 / 0.091 and velocity 0.047 / 0.016."""
+    for dim in (2, 3):
+        p, periods, k = _particles(dim, periodic=True)
+        nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+        nvar = dim + 2
+        kind = np.arange(p.n * nvar) % nvar
+        cond = HeatConduction(PowerLawConductivity(0.2, rho_exponent=-1.0, temperature_exponent=2.5))
+        phys = Physics(k, periods, IdealGas(5 / 3, MU_T_IS_U), (Continuity(), cond), None, grad_h=True)
+        err = _column_errors(_analytic(phys, p, nl, DXDV).rate_matrix().toarray(), _fd_jacobian(phys, p, nl, DXDV))
+        assert err[kind >= dim].max() < COLUMN_RTOL, f"{dim}D worst u/rho column {err[kind >= dim].max():.2e}"
+        assert err[kind < dim].max() < 0.05, f"{dim}D worst velocity column {err[kind < dim].max():.3f}"
+
+
 def test_finite_difference_check_sees_the_position_chain_rule():
     """The check has teeth: dropping the d f/d r * dxdv part (dxdv = 0 in the analytic
     blocks while the FD moves r by dxdv * dv) fails it by orders of magnitude."""

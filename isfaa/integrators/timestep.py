@@ -50,8 +50,8 @@ def density_timestep(rho, drho, ctl: TimestepControl) -> float:
 
 
 def diffusion_timestep(h, diffusivity, ctl: TimestepControl) -> float:
-    """dt_diff = C_D min h^2 / D (inf without heat conduction).  C_D = 0.1: the explicit
-    scheme on a lattice is stable to ~0.3 with the Wendland C2 kernel of h = 1.2 dx
+    """dt_diff = C_D min h^2 / D (inf without heat conduction).  C_D = 0.1 by default: the
+    KDK step on a 2D lattice (eta = 1.2) is stable at 0.3 and not at 0.4 with either kernel
     (measured, ``tests/test_conduction.py``)."""
     if diffusivity is None:
         return np.inf

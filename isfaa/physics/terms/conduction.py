@@ -3,12 +3,19 @@ du/dt = (1/rho) div(kappa grad T), in the SPH form of Brookshaw (1985, Proc. ASA
 with the harmonic-mean conductivity of Cleary & Monaghan (1999, J. Comput. Phys. 148, 227):
 
     du_i/dt = sum_j m_j kappa_ij (T_i - T_j) Gbar_ij / (rho_i rho_j),
-    kappa_ij = 4 kappa_i kappa_j / (kappa_i + kappa_j),  Gbar_ij = [G(r_ij, h_i) + G(r_ij, h_j)] / 2,
+    kappa_ij = 4 kappa_i kappa_j / (kappa_i + kappa_j),
+    Gbar_ij = [G(r_ij, h_i) / Omega_i + G(r_ij, h_j) / Omega_j] / 2,
 
 G = (dW/dr)/r <= 0 (``pairs.gradient_factors``), so heat flows from hot to cold.  For equal
-conductivities this is Brookshaw's Laplacian, lap T_i ~ 2 sum_j (m_j/rho_j)(T_i - T_j) G_ij,
-times kappa/rho_i.  Each pair's two contributions m_i du_i and m_j du_j cancel: the total
-energy is conserved to round-off.  Explicit stability (``timestep.diffusion_timestep``):
+conductivities and Omega = 1 this is Brookshaw's Laplacian, lap T_i ~ 2 sum_j (m_j/rho_j)
+(T_i - T_j) G_ij, times kappa/rho_i.  Its normalisation is the kernel's discrete second
+moment -sum_j (m_j/rho_j) G_ij r_ij^2 / d, which is exactly the grad-h factor Omega_i
+(Omega_i = 1 + h_i/(d rho_i) drho_i/dh_i; on a lattice 0.991 for the cubic spline in 2D,
+0.946 for Wendland C2, at eta = 1.2), so dividing each side's G by its Omega, as Phantom's
+dissipation terms do (Price et al. 2018, PASA 35, e031, eq. 40), makes the Laplacian exact
+for quadratic fields on such a lattice (without it the heat diffuses 1-5 % slowly there,
+whatever the resolution).  Each pair's two contributions m_i du_i and m_j du_j cancel: the
+total energy is conserved to round-off.  Explicit stability (``timestep.diffusion_timestep``):
 dt < C h^2 / D with the diffusivity D = kappa / (rho c_v), c_v = 1/(dT/du)_rho.
 
 T and its derivatives come from the EOS state (``temperature``, ``dt_du``, ``dt_drho``), so
@@ -22,6 +29,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
+from ...kernels.shapes import shape_df_over_q, shape_dg
 from ..jacobian import kernel_gradient_derivs
 from ...neighbours.geometry import separation
 
@@ -84,7 +92,7 @@ def _pair_conductivity(ki, kj):
 
 
 @nb.njit(cache=True, parallel=True)
-def conduction_rate(mass, rho, temp, kappa, grad_own, grad_nbr, offsets, indices, du):
+def conduction_rate(mass, rho, temp, kappa, omega, grad_own, grad_nbr, offsets, indices, du):
     """Add du_i/dt = sum_j m_j kappa_ij (T_i - T_j) Gbar_ij / (rho_i rho_j) to ``du``."""
     n = rho.size
     for i in nb.prange(n):
@@ -92,29 +100,39 @@ def conduction_rate(mass, rho, temp, kappa, grad_own, grad_nbr, offsets, indices
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             kij = _pair_conductivity(kappa[i], kappa[j])[0]
-            acc += mass[j] * kij * (temp[i] - temp[j]) * 0.5 * (grad_own[e] + grad_nbr[e]) / rho[j]
+            gbar = 0.5 * (grad_own[e] / omega[i] + grad_nbr[e] / omega[j])
+            acc += mass[j] * kij * (temp[i] - temp[j]) * gbar / rho[j]
         du[i] += acc / rho[i]
 
 
 @nb.njit(cache=True, parallel=True)
-def conduction_jacobian(pos, mass, rho, h, temp, t_u, t_rho, kappa, k_rho, k_t, offsets, indices, periods,
-                        kind, sigma, h_from_rho, dxdv, blocks, diag_slot, pair_slot):
+def conduction_jacobian(pos, mass, rho, h, omega, temp, t_u, t_rho, kappa, k_rho, k_t, offsets, indices, periods,
+                        kind, sigma, h_from_rho, dxdv, with_omega, dom_drho, coef, blocks, diag_slot, pair_slot):
     """d(du_i/dt)/d(v, u, rho) of particles i and j: through T_i, T_j (dT/du, dT/drho), the
     conductivities, 1/(rho_i rho_j), the kernel's r_ij (positions, times ``dxdv``) and, where
-    h follows the density (``h_from_rho``), its h_i and h_j (dh/drho = -h/(d rho))."""
+    h follows the density (``h_from_rho``), its h_i and h_j (dh/drho = -h/(d rho)) at fixed
+    Omega.  ``with_omega`` (grad-h on): d(du_i/dt)/dOmega_i to ``coef`` (chained by
+    ``add_omega_chain_rule``), and the dependence on Omega_j through rho_j and the pair's own
+    share of the positions, as the pressure term's (``pressure_omega_terms``; Omega_j's
+    second ring left out)."""
     n, dim = pos.shape
     iu = dim
     ir = dim + 1
     for i in nb.prange(n):
         dx = np.empty(dim)
         own = np.zeros(dim + 2)  # row u of particle i's own block, summed in registers
+        d_omega_i = 0.0
         dki = k_rho[i] + k_t[i] * t_rho[i]  # dkappa_i/drho_i at fixed u
         dh_i = -h[i] / (dim * rho[i]) if h_from_rho else 0.0
+        inv_om_i = 1.0 / omega[i]
         for e in range(offsets[i], offsets[i + 1]):
             j = indices[e]
             r = np.sqrt(separation(pos, i, j, periods, dx))
             gi, gi_r, gi_h = kernel_gradient_derivs(kind, dim, sigma, r, h[i])
             gj, gj_r, gj_h = kernel_gradient_derivs(kind, dim, sigma, r, h[j])
+            inv_om_j = 1.0 / omega[j]
+            gi, gi_r, gi_h = gi * inv_om_i, gi_r * inv_om_i, gi_h * inv_om_i
+            gj, gj_r, gj_h = gj * inv_om_j, gj_r * inv_om_j, gj_h * inv_om_j
             gbar = 0.5 * (gi + gj)
             if gbar == 0.0 and gi_r == 0.0 and gj_r == 0.0:
                 continue
@@ -138,9 +156,24 @@ def conduction_jacobian(pos, mass, rho, h, temp, t_u, t_rho, kappa, k_rho, k_t, 
                     d = dgdr * dx[b] * dxdv
                     own[b] += d
                     blocks[sj, iu, b] -= d
+            if with_omega:
+                d_omega_i -= c * kij * diff * 0.5 * gi * inv_om_i
+                r_ij = -c * kij * diff * 0.5 * gj * inv_om_j  # d f_i / d Omega_j
+                blocks[sj, iu, ir] += r_ij * dom_drho[j]
+                if r > 0.0:
+                    hj = h[j]
+                    qj = r / hj
+                    big_fp = (dim + 2) * qj * shape_df_over_q(kind, dim, qj) + qj * qj * shape_dg(kind, dim, qj)
+                    kj = -hj / (dim * rho[j]) * mass[i] * sigma / hj ** (dim + 2) * big_fp / r  # dOmega_j/dr_i / dx
+                    for b in range(dim):
+                        t = r_ij * kj * dx[b] * dxdv
+                        own[b] += t
+                        blocks[sj, iu, b] -= t
         di = diag_slot[i]
         for b in range(dim + 2):
             blocks[di, iu, b] += own[b]
+        if with_omega:
+            coef[i, iu] += d_omega_i
 
 
 @dataclass(frozen=True)
@@ -165,13 +198,17 @@ class HeatConduction:
     def add(self, ctx, rates) -> None:
         p = ctx.particles
         temp, (kappa, _, _) = self._kappa(ctx)
-        conduction_rate(p.mass, p.rho, temp, kappa, ctx.grad_own, ctx.grad_nbr, ctx.offsets, ctx.indices, rates.du)
+        conduction_rate(p.mass, p.rho, temp, kappa, ctx.omega, ctx.grad_own, ctx.grad_nbr, ctx.offsets, ctx.indices,
+                        rates.du)
         d = kappa * ctx.eos_state.dt_du / p.rho
         rates.diffusivity = d if rates.diffusivity is None else np.maximum(rates.diffusivity, d)
 
     def add_jacobian(self, ctx, jac, dxdv: float) -> None:
         p, k, s = ctx.particles, ctx.kernel, ctx.eos_state
         temp, (kappa, k_rho, k_t) = self._kappa(ctx)
-        conduction_jacobian(p.pos, p.mass, p.rho, p.h, temp, s.dt_du, s.dt_drho, kappa, k_rho, k_t,
+        with_omega = ctx.omega_derivs is not None
+        dom_drho = ctx.omega_derivs[0] if with_omega else np.zeros(0)
+        coef = ctx.omega_coef if with_omega else np.zeros((0, p.dim + 2))
+        conduction_jacobian(p.pos, p.mass, p.rho, p.h, ctx.omega, temp, s.dt_du, s.dt_drho, kappa, k_rho, k_t,
                             ctx.offsets, ctx.indices, ctx.periods, k.kind, k.sigma, ctx.h_from_rho, dxdv,
-                            jac.blocks, jac.diag_slot, jac.pair_slot)
+                            with_omega, dom_drho, coef, jac.blocks, jac.diag_slot, jac.pair_slot)
