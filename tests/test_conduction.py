@@ -2,6 +2,8 @@
 direction of the flux, the EOS's temperature derivatives, and the ``heat_pulse`` scene
 against the analytic Gaussian pulse, explicit and implicit, at and beyond the explicit
 limit.  Its Newton blocks are checked against finite differences in ``test_jacobian.py``."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -108,9 +110,42 @@ def test_heat_pulse_explicit_follows_the_analytic_pulse_and_converges(tmp_path):
     assert coarse["energy_rel_error"] < 1e-13 and fine["energy_rel_error"] < 1e-13
 
 
+def _checkerboard_rate(nx):
+    """lambda h^2 / D of the lattice's checkerboard mode T ~ (-1)^(i + j), the operator's
+    largest decaying mode (power iteration from random T converges to it: -5.806 at 32^2)."""
+    job = plan_run("heat_pulse", [{"dim": 2, "nx": nx}], Path("unused"), force=True)
+    setup = job.scene.build(job.values)
+    p, phys = setup.particles, setup.physics
+    nl = build_neighbour_list(p.pos, p.h, setup.domain.box_lengths(), setup.domain.lo)
+    ij = np.round((p.pos + 0.5) * nx - 0.5).astype(int)
+    x = (-1.0) ** (ij[:, 0] + ij[:, 1])
+    base = p.u.mean()
+    p.u = base * (1.0 + 1e-3 * x)
+    rates, _ = phys.rates(p, nl, Timers())
+    return (x @ rates.du) / (x @ x) / (1e-3 * base) * p.h[0] ** 2 / rates.diffusivity[0]
+
+
+def test_explicit_stability_edge_is_where_the_largest_mode_reaches_lambda_dt_minus_one():
+    """The KDK step's map of a decaying mode, [[1 + z/2, (1 + z)/2], [z, z]] (z = lambda dt),
+    has an eigenvalue -1 at z = -1; with lambda_max h^2 / D = -5.81 (measured, resolution-
+    independent: the same at 32^2 and 128^2) the default C_D = 0.1 gives z = -0.58, and the
+    edge is C_D = 0.172 (the campaign: 0.15 stable, 0.2 unstable after ~150 steps at 128^2)."""
+    lam = _checkerboard_rate(32)
+    assert lam == pytest.approx(_checkerboard_rate(64), rel=1e-10)
+    assert -6.0 < lam < -5.6
+
+    def spectral_radius(z):
+        return max(abs(np.linalg.eigvals(np.array([[1 + z / 2, (1 + z) / 2], [z, z]]))))
+
+    assert spectral_radius(0.1 * lam) < 1 and spectral_radius(0.15 * lam) < 1
+    assert spectral_radius(0.2 * lam) > 1.2  # the growth per step seen at C_D = 0.2: 1.22
+    assert spectral_radius(-1.0) == pytest.approx(1.0)
+
+
 def test_heat_pulse_implicit_beyond_the_explicit_limit(tmp_path):
-    """The explicit step is unstable beyond ~0.3 h^2 / D (measured on the 64^2 lattice: max
-    error 0.29 % at C_D = 0.3, 10 % at 0.4, 20 % at 0.6), as here at C_D = 0.6.  The implicit
+    """The explicit step is unstable beyond ~0.17 h^2 / D: its largest decaying mode, lambda =
+    -5.81 D/h^2 on this lattice (``test_explicit_stability_edge_...``), is stable for
+    |lambda| dt <= 1; at C_D = 0.6 the 64^2 run's error is 20 % (measured).  The implicit
     theta = 1/2 step at K = 10 and 100 times the explicit step (0.1 h^2 / D; K = 100 is capped
     by the 0.3 s output interval at 17x) stays as accurate as the explicit run (32^2: max
     0.68 % and 0.35 % against explicit 1.08 %, mean 0.065 % and 0.063 % against 0.084 %):

@@ -50,9 +50,12 @@ def density_timestep(rho, drho, ctl: TimestepControl) -> float:
 
 
 def diffusion_timestep(h, diffusivity, ctl: TimestepControl) -> float:
-    """dt_diff = C_D min h^2 / D (inf without heat conduction).  C_D = 0.1 by default: the
-    KDK step on a 2D lattice (eta = 1.2) is stable at 0.3 and not at 0.4 with either kernel
-    (measured, ``tests/test_conduction.py``)."""
+    """dt_diff = C_D min h^2 / D (inf without heat conduction).  The KDK step, whose rates
+    are those of the predicted state (u_0 + dt du_0), advances a decaying mode lambda u as
+    the two-step map [[1 + z/2, (1 + z)/2], [z, z]] (z = lambda dt), stable for -1 <= z <= 0
+    (half Heun's range).  On a lattice at eta = 1.2 the operator's largest |lambda| is
+    5.81 D/h^2 (cubic spline 2D), 6.37 (Wendland C2 2D), 6.16 / 6.71 (3D), so C_D <= 0.15-0.17;
+    the default 0.1 keeps z >= -0.67 (``tests/test_conduction.py``, ``heat_pulse`` campaign)."""
     if diffusivity is None:
         return np.inf
     positive = diffusivity > 0
