@@ -4,7 +4,8 @@ dt_cfl   = C min_i h_i / (c_i + 1.2 (alpha c_i + beta max_j |mu_ij|))   (Monagha
 dt_force = C_f min_i sqrt(h_i / |a_i|)                                  (Monaghan 1992, eq. 10.4)
 dt_diff  = C_D min_i h_i^2 / D_i, D_i = kappa_i / (rho_i c_v,i)         (heat conduction only)
 dt_Courant = min(dt_cfl, dt_force, dt_diff) is the unit of the implicit integrator's Courant
-multiple K (the sound speed counts only where a pressure or viscosity term models sound).  The explicit integrator also limits the fractional density change,
+multiple K (the sound speed counts only where a pressure or viscosity term models sound).
+The explicit integrator also limits the fractional density change,
 dt_rho = C_rho min_i rho_i / |drho_i/dt|, because the continuity equation can drive the
 density of an isolated particle in an expanding void through zero.
 """

@@ -1,4 +1,4 @@
-"""Heat conduction (the seed's first item of missing physics, section 4: heat diffusion),
+"""Heat conduction (the first of the seed's requirements "not implemented yet", section 4.1),
 du/dt = (1/rho) div(kappa grad T), in the SPH form of Brookshaw (1985, Proc. ASA 6, 207)
 with the harmonic-mean conductivity of Cleary & Monaghan (1999, J. Comput. Phys. 148, 227):
 
@@ -52,9 +52,10 @@ class ConstantConductivity:
 
 @dataclass(frozen=True)
 class PowerLawConductivity:
-    """kappa = kappa_0 (rho / rho_ref)^a (T / T_ref)^b, e.g. b = 5/2, a = 0 for Spitzer's
-    conduction by non-degenerate electrons, or b = 3, a = -2 (with Kramers' opacity
-    kappa_op ~ rho T^-7/2: b = 13/2) for radiative diffusion."""
+    """kappa = kappa_0 (rho / rho_ref)^a (T / T_ref)^b: e.g. a = 0, b = 5/2 for Spitzer's
+    conduction by non-degenerate electrons; radiative diffusion, kappa = 16 sigma T^3 /
+    (3 kappa_op rho), has a = -1, b = 3 at a constant opacity and a = -2, b = 13/2 with
+    Kramers' kappa_op ~ rho T^-7/2."""
 
     kappa0: float
     rho_exponent: float = 0.0
@@ -190,17 +191,12 @@ class HeatConduction:
         temp = _temperature_of(s, "its rates")
         return temp, self.conductivity.values(ctx.particles.rho, temp)
 
-    def diffusivity(self, ctx) -> np.ndarray:
-        """D_i = kappa_i (dT/du)_i / rho_i (cm^2/s in CGS), for the explicit time step."""
-        temp, (kappa, _, _) = self._kappa(ctx)
-        return kappa * ctx.eos_state.dt_du / ctx.particles.rho
-
     def add(self, ctx, rates) -> None:
         p = ctx.particles
         temp, (kappa, _, _) = self._kappa(ctx)
         conduction_rate(p.mass, p.rho, temp, kappa, ctx.omega, ctx.grad_own, ctx.grad_nbr, ctx.offsets, ctx.indices,
                         rates.du)
-        d = kappa * ctx.eos_state.dt_du / p.rho
+        d = kappa * ctx.eos_state.dt_du / p.rho  # D = kappa / (rho c_v), for the explicit time step
         rates.diffusivity = d if rates.diffusivity is None else np.maximum(rates.diffusivity, d)
 
     def add_jacobian(self, ctx, jac, dxdv: float) -> None:
