@@ -226,6 +226,38 @@ def test_heat_conduction_jacobian_matches_finite_differences(dim, names):
                                      f"{worst % (dim + 2)}): relative error {err.max():.2e}")
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_heat_conduction_jacobian_with_the_stellar_eos(dim, monkeypatch):
+    """The same check in white-dwarf-like matter: C/O at rho ~ 1e6 g/cc (the masses scaled),
+    T = 1e8-1.3e8 K (partially degenerate electrons: T from the stellar EOS's inversion of
+    u, dT/du and dT/drho from its interpolant), kappa ~ T^3 / rho; continuity on.  Here
+    d ln T / d ln u = 13-20, so the u step is 1e-5 of u (T moves 2e-4): at the module's 1e-3
+    (T moves 2 %, across the EOS table's cells, where the interpolant is only C^2) the
+    worst u column differed by 3.2e-6 / 2.8e-6 (2D / 3D).  Measured with 1e-5: u columns
+    5.1e-10 / 5.9e-10, rho 5.4e-10 / 1.3e-9, velocity 9.1e-9 / 2.7e-8."""
+    from isfaa.physics.eos import StellarEOS, composition_from_spec
+
+    monkeypatch.setattr(sys.modules[__name__], "STEP_U", 1e-5)
+
+    p, periods, k = _particles(dim, periodic=True)
+    eos = StellarEOS(composition_from_spec("C12:0.5,O16:0.5"))
+    p.mass *= 1e6
+    p.rho *= 1e6
+    rng = np.random.default_rng(5)
+    p.u = eos.thermo(p.rho, 1e8 * (1.0 + 0.3 * rng.random(p.n))).energy
+    cond = HeatConduction(PowerLawConductivity(1e10, rho_exponent=-1.0, temperature_exponent=3.0,
+                                               rho_ref=1e6, t_ref=1e8))
+    phys = Physics(k, periods, eos, (Continuity(), cond), None, grad_h=False)
+    nl = build_neighbour_list(p.pos, p.h, periods, np.full(dim, -0.5), skin=0.3, sort_rows=True)
+    smooth = _smooth_columns(p, nl, periods, DXDV, False)
+    d_an = _analytic(phys, p, nl, DXDV).rate_matrix().toarray()
+    d_fd = _fd_jacobian(phys, p, nl, DXDV)
+    err = np.where(smooth, _column_errors(d_an, d_fd), 0.0)
+    worst = int(np.argmax(err))
+    assert err.max() < COLUMN_RTOL, (f"column {worst} (particle {worst // (dim + 2)}, unknown "
+                                     f"{worst % (dim + 2)}): relative error {err.max():.2e}")
+
+
 def test_heat_conduction_grad_h_jacobian_is_exact_but_for_the_second_ring():
     """grad_h=True: conduction's Gbar_ij carries G_i / Omega_i and G_j / Omega_j.  Its blocks
     hold d/dOmega_i through ``add_omega_chain_rule`` and Omega_j through rho_j and the pair's
