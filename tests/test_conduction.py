@@ -110,6 +110,18 @@ def test_heat_pulse_explicit_follows_the_analytic_pulse_and_converges(tmp_path):
     assert coarse["energy_rel_error"] < 1e-13 and fine["energy_rel_error"] < 1e-13
 
 
+def test_heat_pulse_3d_converges_at_second_order(tmp_path):
+    """3D lattice, 16^3 and 32^3, a wider pulse (s_0 = 0.15 cm, so 2.4 and 4.8 spacings).
+    Measured (2026-12-25): max error 2.68 % and 0.71 % (24^3: 1.25 %), mean 0.112 % and
+    0.028 %: ratio 0.27 and 0.25; tolerances ~1.3x the coarse errors and a ratio of 0.35."""
+    coarse = _pulse(tmp_path, "3d16", dim=3, nx=16, pulse_width=0.15).summary
+    fine = _pulse(tmp_path, "3d32", dim=3, nx=32, pulse_width=0.15).summary
+    assert coarse["temperature_max_error"] < 0.035 and coarse["temperature_l1_error"] < 1.5e-3
+    assert fine["temperature_max_error"] < 0.35 * coarse["temperature_max_error"]
+    assert fine["temperature_l1_error"] < 0.35 * coarse["temperature_l1_error"]
+    assert coarse["energy_rel_error"] < 1e-13 and fine["energy_rel_error"] < 1e-13
+
+
 def _checkerboard_rate(nx):
     """lambda h^2 / D of the lattice's checkerboard mode T ~ (-1)^(i + j), the operator's
     largest decaying mode (power iteration from random T converges to it: -5.806 at 32^2)."""
