@@ -1,6 +1,7 @@
 description: >-
-  CI-sized check of the whole chain (6 runs, about a minute on 2 cores): tiny Sedov and
-  free fall, explicit and implicit at K = 1 and 5.
+  CI-sized check of the whole chain (8 runs, about a minute on 2 cores): tiny Sedov and
+  free fall, explicit and implicit at K = 1 and 5, and the heat pulse (16^2) explicit and
+  implicit at K = 5.
 threads: 1
 resources: {mem_mb: 500, mem_mb_per_particle: 0.5, runtime: 5, runtime_per_particle: 0.01}
 groups:
@@ -16,3 +17,9 @@ groups:
       - integrator: explicit
       - integrator: implicit
         sweep: {courant_multiple: [1, 5]}
+  - scene: heat_pulse
+    fixed: {dim: 2, nx: 16, t_end: 0.3, snap_dt: 0.15}
+    integrators:
+      - integrator: explicit
+      - integrator: implicit
+        sweep: {courant_multiple: [5]}

@@ -16,7 +16,7 @@ from ..run.runfile import read_run
 
 # error against the analytic/reference solution, first key present per scene
 ERROR_KEYS = ("max_shell_error_at_0.9tc", "max_shell_error_to_0.75tc", "l1_density_error",
-              "shock_radius_rel_error", "rho_c_max_rel_change", "energy_rel_error")
+              "shock_radius_rel_error", "temperature_max_error", "rho_c_max_rel_change", "energy_rel_error")
 STATUS_COLOURS = {"finished": "tab:green", "unconverged": "tab:orange", "unstable": "tab:red",
                   "failed": "tab:purple", "running": "tab:gray"}
 
@@ -54,12 +54,12 @@ def plot_front(rows: list[dict[str, Any]], out: Path) -> None:
     for ax, (group, grows) in zip(axes, groups.items()):
         key = error_key(grows)
         ok = [r for r in grows if r["status"] == "finished" and key and r.get(key) is not None]
-        for theta, trows in sorted(_by([r for r in ok if r["integrator"] == "implicit"],
-                                       "theta").items(), key=lambda kv: str(kv[0])):
+        implicit = [dict(r, curve=(r.get("theta"), r.get("solver") or "")) for r in ok if r["integrator"] == "implicit"]
+        for (theta, solver), trows in sorted(_by(implicit, "curve").items(), key=lambda kv: str(kv[0])):
             trows.sort(key=lambda r: r.get("courant_multiple") or 1)
             x = [r["wall_time"] for r in trows]
             y = [abs(r[key]) for r in trows]
-            ax.plot(x, y, "o-", label=f"implicit theta={theta}")
+            ax.plot(x, y, "o-", label=f"implicit theta={theta}" + (f", {solver}" if solver else ""))
             for r, xi, yi in zip(trows, x, y):
                 ax.annotate(f"K={r.get('courant_multiple', 1):g}", (xi, yi), fontsize=7,
                             xytext=(3, 3), textcoords="offset points")
