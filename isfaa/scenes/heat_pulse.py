@@ -58,33 +58,35 @@ class HeatPulseScene(Scene):
         physics = make_physics(values, dim, domain, self.physics_terms, eos)
         rho, h = consistent_density(pos, mass, np.full(n, values["eta"] * box / nx), physics.kernel,
                                     values["eta"], domain.box_lengths(), domain.lo)
-        pulse = self.pulse(values, float(np.mean(rho)))
-        temp = pulse.temperature(pos, 0.0)
-        u = temp / float(eos.state(np.ones(1), np.ones(1)).temperature[0])  # T = (gamma-1) mu m_p u / k
+        pulse = self.pulse(values, eos, float(np.mean(rho)))
+        u = pulse.temperature(pos, 0.0) / eos.temperature_per_energy
         particles = ParticleSet(pos, np.zeros_like(pos), mass, u, rho, h)
         return SceneSetup(particles, domain, physics, data={"pulse": pulse})
 
-    def pulse(self, values, rho: float) -> HeatPulse:
-        """The analytic pulse in the medium of density ``rho`` (the lattice's SPH density)."""
-        eos = IdealGas(values["gamma"], values["mean_molecular_weight"])
-        dt_du = float(eos.state(np.ones(1), np.ones(1)).dt_du[0])
-        return HeatPulse(values["dim"], values["conductivity"] * dt_du / rho, values["pulse_width"],
+    def pulse(self, values, eos: IdealGas, rho: float) -> HeatPulse:
+        """The analytic pulse in the gas ``eos`` of density ``rho`` (the lattice's SPH density):
+        D = kappa / (rho c_v), c_v = 1 / (dT/du)."""
+        diffusivity = values["conductivity"] * eos.temperature_per_energy / rho
+        return HeatPulse(values["dim"], diffusivity, values["pulse_width"],
                          values["pulse_amplitude"], values["temperature"], values["box"])
 
-    def _errors(self, setup, p, t) -> tuple[float, float]:
+    @staticmethod
+    def _temperature(setup, p) -> np.ndarray:
+        return p.u * setup.physics.eos.temperature_per_energy
+
+    def _errors(self, setup, p, t, temp) -> tuple[float, float]:
         pulse = setup.data["pulse"]
-        temp = setup.physics.eos.state(p.rho, p.u).temperature
         err = np.abs(temp - pulse.temperature(p.pos, t)) / pulse.peak_excess(t)
         return float(np.mean(err)), float(np.max(err))
 
     def diagnostics(self, setup, p, t, values) -> dict[str, float]:
-        l1, linf = self._errors(setup, p, t)
+        l1, linf = self._errors(setup, p, t, self._temperature(setup, p))
         return {"temperature_l1_error": l1, "temperature_max_error": linf}
 
     def summary(self, setup, p, t, series, values) -> dict[str, float]:
         pulse = setup.data["pulse"]
-        l1, linf = self._errors(setup, p, t)
-        temp = setup.physics.eos.state(p.rho, p.u).temperature
+        temp = self._temperature(setup, p)
+        l1, linf = self._errors(setup, p, t, temp)
         e0 = series["e_tot"][0]
         return {
             "diffusivity": pulse.diffusivity,

@@ -26,13 +26,20 @@ class IdealGas:
         if not self.gamma > 1.0:
             raise ValueError(f"ideal gas gamma must be > 1, got {self.gamma}")
 
+    @property
+    def temperature_per_energy(self) -> float | None:
+        """dT/du = (gamma - 1) mu m_p / k_B (K per erg/g), or None in code units (no mu)."""
+        if self.mean_molecular_weight is None:
+            return None
+        return (self.gamma - 1.0) * self.mean_molecular_weight * M_PROTON / K_BOLTZMANN
+
     def state(self, rho: np.ndarray, u: np.ndarray) -> EOSState:
         g1 = self.gamma - 1.0
         p = g1 * rho * u
         c = np.sqrt(self.gamma * g1 * np.maximum(u, 0.0))
         temp = dt_du = dt_drho = None
-        if self.mean_molecular_weight is not None:
-            per_u = g1 * self.mean_molecular_weight * M_PROTON / K_BOLTZMANN
+        per_u = self.temperature_per_energy
+        if per_u is not None:
             temp, dt_du, dt_drho = per_u * u, np.full(np.shape(u), per_u), np.zeros(np.shape(u))
         dc_du = np.where(u > 0, 0.5 * c / np.where(u > 0, u, 1.0), 0.0)
         return EOSState(p, c, g1 * u, g1 * rho, temp, np.zeros_like(rho), dc_du, dt_du, dt_drho)
