@@ -4,7 +4,10 @@ Phantom, Price et al. 2018 PASA 35, e031 eqs. 68-71):
   v_{1/2} = v_0 + dt/2 a_0,   r_1 = r_0 + dt v_{1/2}
   rates a_1, du_1, drho_1 at (r_1, v_0 + dt a_0, u_0 + dt du_0, rho_0 + dt drho_0)
   v_1 = v_{1/2} + dt/2 a_1   (u and rho alike)
-One rate evaluation per step; the end-of-step rates start the next step.
+One rate evaluation per step; the end-of-step rates start the next step.  Nuclear burning
+(``integrators/burning.py``) is operator-split: a self-heating backward-Euler burn per
+particle at the predicted end state, before the end rates are evaluated, with dt bounded
+by the burning's temperature change.
 """
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from ..particles.particle_set import Domain, ParticleSet
 from ..physics.assembly import Physics
 from ..physics.density import smoothing_length
 from ..timing import Timers
+from .burning import burning_timestep, commit_burn, explicit_burn
 from .state import NumericalInstability, SimState, StepRecord, check_state, permute_rates, previous_temperature
 from .timestep import TimestepControl, density_timestep, state_courant_dt
 
@@ -71,7 +75,8 @@ class ExplicitKDK:
             permute_rates(state, order)
         dt_courant, dt_cfl, dt_force, dt_diff = self.courant_dt(state)
         dt_rho = density_timestep(state.particles.rho, state.rates.drho, self.control)
-        dt = min(dt_courant, dt_rho, dt_limit)
+        dt_burn = burning_timestep(self.physics, state)
+        dt = min(dt_courant, dt_rho, dt_limit, dt_burn)
         if not np.isfinite(dt) or dt <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant})")
         p, r0 = state.particles, state.rates
@@ -84,6 +89,14 @@ class ExplicitKDK:
             p.vel = p.vel + dt * r0.acc
             p.u = p.u + dt * r0.du
             self._set_density(p, p.rho + dt * r0.drho)
+        extra = {}
+        if self.physics.burning is not None:
+            x_start = p.xmass
+            with self.timers.section("burning"):
+                burn, heat = explicit_burn(self.physics, p, dt, previous_temperature(state))
+            p.u = p.u + heat
+            u_half = u_half + heat
+            extra = commit_burn(self.physics.burning, x_start, p, burn, dt_burn)
         self.evaluate(state)
         r1 = state.rates
         with self.timers.section("update"):
@@ -96,7 +109,7 @@ class ExplicitKDK:
         e_pot = 0.5 * float(np.sum(p.mass * r1.potential))
         return StepRecord(t=state.time, dt=dt, dt_courant=dt_courant, dt_cfl=dt_cfl, dt_force=dt_force,
                           dt_density=dt_rho, e_kin=p.kinetic_energy(), e_int=p.internal_energy(), e_pot=e_pot,
-                          momentum=p.momentum(), dt_diffusion=dt_diff)
+                          momentum=p.momentum(), dt_diffusion=dt_diff, extra=extra)
 
     def _set_density(self, p: ParticleSet, rho: np.ndarray) -> None:
         if self.physics.evolves_density:

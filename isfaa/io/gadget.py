@@ -36,7 +36,8 @@ _EXTRA_UNITS = MappingProxyType({
 })
 _FIXED_UNITS = MappingProxyType({"ParticleIDs": "dimensionless", "Temperature": "K",
                                  "AccretedMassFraction": "dimensionless", "ViscosityAlpha": "dimensionless",
-                                 "ElectronFraction": "dimensionless", "MeanMassNumber": "dimensionless"})
+                                 "ElectronFraction": "dimensionless", "MeanMassNumber": "dimensionless",
+                                 "MassFractions": "dimensionless"})
 # ParticleSet attribute -> dataset name (ids handled separately)
 _FIELD_DATASETS = (("pos", "Coordinates"), ("vel", "Velocities"), ("mass", "Masses"),
                    ("rho", "Density"), ("u", "InternalEnergy"), ("h", "SmoothingLength"))
@@ -164,13 +165,24 @@ def _check_inputs(path: Path, particles: ParticleSet, domain: Domain, extra: dic
 
 
 def write_snapshot(path, particles: ParticleSet, domain: Domain, time: float, *,
-                   units: SnapshotUnits, extra: dict[str, np.ndarray] | None = None) -> None:
-    """Write ``particles`` as a GADGET-2 HDF5 snapshot at ``path``, atomically."""
+                   units: SnapshotUnits, extra: dict[str, np.ndarray] | None = None,
+                   species: tuple[str, ...] | None = None) -> None:
+    """Write ``particles`` as a GADGET-2 HDF5 snapshot at ``path``, atomically.  Where the
+    particles carry mass fractions (``xmass``) they are the dataset ``MassFractions``, one
+    column per nuclide of ``species``, named in its attribute ``Species`` and in the Header's
+    ``MassFractionSpecies``."""
     path = Path(path)
     extra = dict(extra or {})
+    if particles.xmass is not None:
+        if species is None or len(species) != particles.xmass.shape[1]:
+            raise ValueError(f"{path}: mass fractions of {particles.xmass.shape[1]} species need their names, "
+                             f"got {species!r}")
+        extra["MassFractions"] = particles.xmass
     _check_inputs(path, particles, domain, extra, units)
     with atomic_path(path) as tmp, h5py.File(tmp, "w") as f:
         _write_header(f.create_group("Header"), particles.n, domain, time, units)
+        if particles.xmass is not None:
+            f["Header"].attrs["MassFractionSpecies"] = np.array(species, dtype="S")
         gas = f.create_group("PartType0")
         for attr, name in _FIELD_DATASETS:
             data = getattr(particles, attr)
@@ -179,6 +191,8 @@ def write_snapshot(path, particles: ParticleSet, domain: Domain, time: float, *,
         for name, arr in extra.items():
             arr = np.asarray(arr)
             _write_dataset(gas, name, _pad3(arr) if name in _VECTOR_EXTRAS else arr, units)
+        if particles.xmass is not None:
+            gas["MassFractions"].attrs["Species"] = np.array(species, dtype="S")
 
 
 def _require(path: Path, container, keys, what: str) -> None:
@@ -216,9 +230,11 @@ def read_snapshot(path) -> Snapshot:
         for name in ("Coordinates", "Velocities"):
             cols[name] = cols[name][:, :dim]
         fields = {attr: cols[name] for attr, name in _FIELD_DATASETS}
+        if "MassFractions" in gas:
+            fields["xmass"] = gas["MassFractions"][()]
         particles = ParticleSet(**fields, ids=gas["ParticleIDs"][()].astype(np.int64))
         domain = Domain(np.array(attrs["DomainLo"], np.float64).reshape(dim),
                         np.array(attrs["DomainHi"], np.float64).reshape(dim),
                         np.array(attrs["Periodic"]).astype(bool).reshape(dim))
-        extra = {name: gas[name][()] for name in gas if name not in _RESERVED}
+        extra = {name: gas[name][()] for name in gas if name not in _RESERVED and name != "MassFractions"}
         return Snapshot(particles, domain, float(attrs["Time"]), extra, _read_units(path, attrs))

@@ -61,6 +61,8 @@ class ParticleSet:
     viscosity_switch): the particle's viscosity coefficient and its last velocity divergence.
     ``ye`` and ``abar`` exist only where the composition varies between particles (e.g.
     accreted matter mixed in); the EOS then reads them instead of its own composition.
+    ``xmass`` (N, n_species) exists only where the particles burn (isfaa.physics.burning):
+    their mass fractions, from which ``ye`` and ``abar`` follow.
     """
 
     pos: np.ndarray   # (N, d) position
@@ -74,6 +76,7 @@ class ParticleSet:
     div_v: np.ndarray | None = None        # (N,) velocity divergence at the last step (switch only)
     ye: np.ndarray | None = None           # (N,) electrons per nucleon (per-particle composition only)
     abar: np.ndarray | None = None         # (N,) mean mass number of the ions (idem)
+    xmass: np.ndarray | None = None        # (N, n_species) mass fractions (burning only)
 
     def __post_init__(self) -> None:
         n = len(self.mass)
@@ -94,7 +97,7 @@ class ParticleSet:
             raise ValueError(f"velocity shape {self.vel.shape} differs from position shape {self.pos.shape}")
 
     FIELDS = ("pos", "vel", "mass", "u", "rho", "h", "ids")
-    OPTIONAL = ("alpha", "div_v", "ye", "abar")
+    OPTIONAL = ("alpha", "div_v", "ye", "abar", "xmass")
 
     def fields(self) -> tuple[str, ...]:
         """Names of the per-particle arrays this set holds (the optional ones if present)."""

@@ -63,7 +63,9 @@ class Physics:
     """The physics a scene switched on.
 
     ``pair_terms``: SPH terms over neighbour pairs (continuity, pressure, viscosity);
-    ``gravity``: None or an object with ``add(ctx, rates)``.
+    ``gravity``: None or an object with ``add(ctx, rates)``; ``burning``: None or a
+    ``NuclearBurning`` (``physics/burning``), a per-particle source the integrators take
+    over whole steps (not a rate term: ``evaluate`` leaves it out).
     """
 
     kernel: Kernel
@@ -72,12 +74,16 @@ class Physics:
     pair_terms: tuple = ()
     gravity: object | None = None
     grad_h: bool = True  # Omega correction (Springel & Hernquist 2002); False: Omega = 1
+    burning: object | None = None
     names: tuple = field(init=False)
 
     def __post_init__(self) -> None:
         if any(t.needs_eos for t in self.pair_terms) and self.eos is None:
             raise ValueError("pressure and viscosity terms need an equation of state")
-        names = tuple(t.name for t in self.pair_terms) + (("gravity",) if self.gravity else ())
+        if self.burning is not None and self.eos is None:
+            raise ValueError("nuclear burning needs an equation of state with a temperature")
+        names = (tuple(t.name for t in self.pair_terms) + (("gravity",) if self.gravity else ())
+                 + (("burning",) if self.burning is not None else ()))
         object.__setattr__(self, "names", names)
 
     @property

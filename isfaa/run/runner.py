@@ -25,6 +25,7 @@ from .progress import Progress
 from .runfile import RUN_FILE, RunRecord, read_run, write_run
 
 SNAP_DIR = "snapshots"
+BURN_TOTALS = ("e_nuc", "e_nu")  # erg released by burning, lost to neutrinos (run series)
 
 
 class RunError(RuntimeError):
@@ -111,7 +112,10 @@ def run_simulation(job: Job, *, force: bool = False, quiet: bool = True, resume:
     if switch is not None and state.particles.alpha is None:
         switch.initialise(state.particles, state.rates)
     if not resume:
-        rec.append(_row(job, setup, state, _initial_record(state)))
+        first = _initial_record(state)
+        if setup.physics.burning is not None:
+            first.extra.update({key: 0.0 for key in BURN_TOTALS})
+        rec.append(_row(job, setup, state, first))
         _snapshot(job, setup, state, rec, 0)
     return _evolve(job, setup, integ, state, rec, quiet)
 
@@ -126,6 +130,8 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
     # energy the scene's sources (accretion loads) added: E_tot - E_tot(0) - e_sources is the integrator's drift
     sources = rec.series.get("e_sources")
     e_sources = float(sources[-1]) if sources is not None and len(sources) else 0.0
+    # burning: nuclear energy released and neutrino energy lost so far (erg); E_tot - e_nuc + e_nu is conserved
+    burned = {key: float(rec.series[key][-1]) for key in BURN_TOTALS} if setup.physics.burning is not None else {}
     try:
         while state.time < t_end * (1 - 1e-12):
             if state.step >= v["max_steps"]:
@@ -141,6 +147,9 @@ def _evolve(job, setup, integ, state, rec, quiet) -> RunRecord:
             if switch is not None:  # operator-split alpha update (isfaa.physics.terms.viscosity_switch)
                 switch.advance(state.particles, state.rates, state.eos_state, step.dt)
             step.extra["e_sources"] = e_sources
+            for key in burned:
+                burned[key] += step.extra.pop(f"{key}_step", 0.0)
+                step.extra[key] = burned[key]
             rec.append(_row(job, setup, state, step, time.perf_counter() - wall0))
             progress.update(state.time, state.step)
             if stop or state.time >= t_snap * (1 - 1e-12) or state.time >= t_end * (1 - 1e-12):
@@ -251,8 +260,9 @@ def _snapshot(job, setup, state, rec: RunRecord, index: int) -> None:
         extra["ViscosityAlpha"] = state.particles.alpha
         extra["VelocityDivergence"] = state.particles.div_v
     extra.update(job.scene.snapshot_fields(setup, state.particles))
+    burning = setup.physics.burning
     write_snapshot(job.out / SNAP_DIR / name, state.particles, setup.domain, state.time,
-                   units=setup.units, extra=extra)
+                   units=setup.units, extra=extra, species=None if burning is None else burning.species)
     rec.snapshots.append((index, state.time, f"{SNAP_DIR}/{name}"))
     write_run(job.out, rec)
 
@@ -271,6 +281,8 @@ def _resume_state(job: Job, setup: SceneSetup) -> tuple[RunRecord, SimState]:
     if "ViscosityAlpha" in snap.extra:  # switch state: resume exactly where the snapshot left it
         snap.particles.alpha = np.array(snap.extra["ViscosityAlpha"], dtype=float)
         snap.particles.div_v = np.array(snap.extra["VelocityDivergence"], dtype=float)
+    if snap.particles.xmass is not None and setup.physics.burning is not None:  # burning: the EOS's Y_e, abar
+        snap.particles.ye, snap.particles.abar, _ = setup.physics.burning.moments(snap.particles.xmass)
     job.scene.resume(setup, snap)
     rec.truncate(t_snap)
     steps = len(rec.series["t"]) - 1

@@ -6,13 +6,14 @@ from importlib.metadata import entry_points
 
 from ..params import ParameterError
 from .base import Scene
+from .burn_box import BurnBox
 from .freefall import FreeFall
 from .heat_pulse import HeatPulseScene
 from .sedov import Sedov
 from .wd_accretion import WDAccretion
 from .white_dwarf import WhiteDwarf
 
-BUILTIN = (Sedov, FreeFall, HeatPulseScene, WhiteDwarf, WDAccretion)
+BUILTIN = (Sedov, FreeFall, HeatPulseScene, WhiteDwarf, WDAccretion, BurnBox)
 
 
 def available_scenes() -> dict[str, Scene]:

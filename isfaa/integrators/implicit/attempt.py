@@ -42,6 +42,7 @@ class Attempt:
     rebuilds: int = 0
     motion: float = float("nan")
     skin: float = float("nan")
+    burn: object | None = None  # the solution's ``BurnStep`` where the particles burn
 
 
 def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
@@ -91,7 +92,8 @@ def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
             state.eos_state = residual.ctx.eos_state
             motion = first_list.skin - first_list.remaining_skin(q.pos, q.h, periods)
             integ.neighbours.adapt_skin(motion)
-            return Attempt(result=result, form=form, rebuilds=rebuild, motion=motion, skin=first_list.skin)
+            return Attempt(result=result, form=form, rebuilds=rebuild, motion=motion, skin=first_list.skin,
+                           burn=residual.burn)
         # outran the frozen list: rebuild it around the solution, with twice the skin, and
         # restart Newton there (pairs gained at the kernel's edge, where W and grad W vanish,
         # change the residual little: mostly zero or one iteration instead of a fresh solve;

@@ -50,8 +50,9 @@ class StepResidual:
         self.explicit_part = self.y0 + form.known_y
         self.drift0 = p0.pos + form.known_x
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
-        self.y = self.q = self.rates = self.ctx = self.f = None
-        self._memo: list[tuple] = []  # (y, q, rates, ctx, f) of the last evaluations, newest last
+        self.dt, self.burning = dt, integ.physics.burning
+        self.y = self.q = self.rates = self.ctx = self.f = self.burn = None
+        self._memo: list[tuple] = []  # (y, q, rates, ctx, f, burn) of the last evaluations, newest last
 
     def __call__(self, y: np.ndarray, final: bool = False) -> np.ndarray:
         y = y.reshape(self.explicit_part.shape)
@@ -64,25 +65,51 @@ class StepResidual:
                         integ.physics.evolves_density)
         check_state(q, self.t_end)
         rates, ctx = integ.evaluate(q, self.nl, self.t_guess, record_switch=final, gravity_plan=self.gravity_plan)
-        f = (y - self.explicit_part - self.a * self.energy.rates(pack_rates(rates), q.rho)).ravel()
-        self._memo.append((y.copy(), q, rates, ctx, f))
+        f = y - self.explicit_part - self.a * self.energy.rates(pack_rates(rates), q.rho)
+        burn = None
+        if self.burning is not None:
+            burn = self._burn(q, ctx)
+            f[:, q.dim] -= burn.source  # the step's nuclear heat less neutrino losses (erg/g)
+        self._memo.append((y.copy(), q, rates, ctx, f.ravel(), burn))
         del self._memo[:-self.MEMO]
-        self.y, self.q, self.rates, self.ctx, self.f = self._memo[-1]
+        self.y, self.q, self.rates, self.ctx, self.f, self.burn = self._memo[-1]
         return self.f.copy()
+
+    def _burn(self, q: ParticleSet, ctx):
+        """The step's burn at the trial state ``q`` (``physics/burning/burn.py``); ``q`` takes
+        the end composition (its EOS keeps the step's starting Y_e and abar)."""
+        if ctx.eos_state is None:
+            ctx.eos_state = self.integ.physics.eos_state(q, t_guess=self.t_guess)
+        try:
+            burn = self.burning.step(self.p0.xmass, q.rho, ctx.eos_state.temperature, self.dt)
+        except FloatingPointError as err:
+            raise NumericalInstability(str(err)) from None
+        q.xmass = burn.xmass
+        return burn
 
     def assemble(self, jac: BlockJacobian) -> None:
         """Fill ``jac`` with d f / d y in the unknowns, at the last evaluation's state (the
         Newton matrix is then ``jac.newton_system(a)``)."""
         jac.zero()
         self.integ.physics.add_jacobian(self.ctx, jac, self.a, self.integ.timers)
+        if self.burn is not None:
+            self._add_burn_jacobian(jac)
         self.energy.transform_jacobian(jac, self.q.rho, self.rates.drho)
+
+    def _add_burn_jacobian(self, jac: BlockJacobian) -> None:
+        """-dS/dy in F's energy row, stored as D += (dS/dy) / a (the Newton matrix is I - a D):
+        dS/du = dS/dT dT/du, dS/drho = dS/drho|_T + dS/dT dT/drho|_u."""
+        s, b, iu = self.ctx.eos_state, self.burn, self.q.dim
+        diag = jac.diag_slot
+        jac.blocks[diag, iu, iu] += b.ds_dt * s.dt_du / self.a
+        jac.blocks[diag, iu, iu + 1] += (b.ds_drho + b.ds_dt * s.dt_drho) / self.a
 
     def _recall(self, y: np.ndarray) -> bool:
         """Make a remembered evaluation at y the current one (True), if there is one."""
         for k, entry in enumerate(self._memo):
             if np.array_equal(entry[0], y):
                 self._memo.append(self._memo.pop(k))
-                self.y, self.q, self.rates, self.ctx, self.f = entry
+                self.y, self.q, self.rates, self.ctx, self.f, self.burn = entry
                 return True
         return False
 
@@ -100,7 +127,7 @@ def trial_state(p0: ParticleSet, drift0: np.ndarray, y: np.ndarray, a: float, en
         raise NumericalInstability("trial state with non-positive density")
     h = smoothing_length(p0.mass, rho, eta, dim) if evolves_density else p0.h
     return ParticleSet(pos, vel.copy(), p0.mass, energy.energy(y), rho.copy(), h, p0.ids, p0.alpha, p0.div_v,
-                       p0.ye, p0.abar)
+                       p0.ye, p0.abar, p0.xmass)
 
 
 def pack_state(p: ParticleSet) -> np.ndarray:

@@ -146,10 +146,11 @@ class StepSizeControl:
     def _new_ceiling(self) -> CutCeiling:
         return CutCeiling(growth=self.growth, hold=self.hold, work_ratio=self.work_ratio)
 
-    def first_try(self, dt_courant: float, dt_limit: float) -> tuple[float, float]:
-        """(dt of the step's first attempt, the target K dt_Courant), ``dt_limit`` ahead of
-        the next output time."""
-        target = self.courant_multiple * dt_courant
+    def first_try(self, dt_courant: float, dt_limit: float, cap: float = np.inf) -> tuple[float, float]:
+        """(dt of the step's first attempt, the target min(K dt_Courant, ``cap``)), ``dt_limit``
+        ahead of the next output time; ``cap``: a physics bound on the step (e.g. burning's
+        temperature change), which is no cut."""
+        target = min(self.courant_multiple * dt_courant, cap)
         dt = min(target, self.ceiling.limit())
         if not np.isfinite(dt) or dt <= 0 or dt_limit <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant}, limit {dt_limit})")

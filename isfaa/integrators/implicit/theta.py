@@ -35,6 +35,7 @@ from ...particles.particle_set import Domain, ParticleSet
 from ...physics.assembly import Physics
 from ...physics.jacobian import BlockJacobian
 from ...timing import Timers
+from ..burning import burning_timestep, commit_burn
 from ..state import SimState, StepRecord, permute_rates, previous_temperature
 from ..timestep import TimestepControl, state_courant_dt
 from .attempt import Attempt, attempt_step
@@ -79,6 +80,9 @@ class ImplicitTheta:
             raise ValueError(f"theta must be in [0.5, 1], got {self.theta}")
         if self.scheme not in SCHEMES:
             raise ValueError(f"implicit scheme must be one of {', '.join(SCHEMES)}, got '{self.scheme}'")
+        if self.physics.burning is not None and self.scheme != "theta":
+            raise ValueError("nuclear burning takes each step's source whole, which a BDF2 history would "
+                             "count twice: use implicit_scheme=theta")
         self.energy_variable(None)  # an unknown name, or an EOS without a cold part, fails here
         nvar = self.physics.kernel.dim + 2
         self.solver = make_linear_solver(self.timers, self.newton.preconditioner, nvar)
@@ -147,7 +151,8 @@ class ImplicitTheta:
         self.factor_reuse.begin_step()
         self._maybe_sort(state)
         dt_courant, dt_cfl, dt_force, dt_diff = self.courant_dt(state)
-        dt, target = self.step_size.first_try(dt_courant, dt_limit)
+        dt_burn = burning_timestep(self.physics, state)
+        dt, target = self.step_size.first_try(dt_courant, dt_limit, cap=dt_burn)
         p_start = state.particles
         self._rebuilds_in_step = 0
         solved = self.step_size.solve(lambda dt: self._attempt(state, dt), dt, target, dt_courant)
@@ -163,6 +168,8 @@ class ImplicitTheta:
                  "dt_cut": float(solved.rejected > 0 or dt < target * (1 - 1e-12)),
                  "linear_iterations": solved.linear_iterations, "list_rebuilds": self._rebuilds_in_step,
                  "list_motion": last.motion, "list_skin": last.skin, "step_order": float(last.form.order)}
+        if last.burn is not None:
+            extra.update(commit_burn(self.physics.burning, p_start.xmass, p, last.burn, dt_burn))
         return StepRecord(t=state.time, dt=dt, dt_courant=dt_courant, dt_cfl=dt_cfl, dt_force=dt_force,
                           dt_density=np.inf, e_kin=p.kinetic_energy(), e_int=p.internal_energy(), e_pot=e_pot,
                           momentum=p.momentum(), extra=extra, dt_diffusion=dt_diff)

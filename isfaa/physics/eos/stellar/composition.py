@@ -15,7 +15,7 @@ from typing import Mapping
 #: nuclide name -> (A, Z)
 NUCLIDES: Mapping[str, tuple[int, int]] = MappingProxyType({
     "H1": (1, 1), "He4": (4, 2), "C12": (12, 6), "N14": (14, 7), "O16": (16, 8),
-    "Ne20": (20, 10), "Mg24": (24, 12), "Si28": (28, 14), "Fe56": (56, 26), "Ni56": (56, 28),
+    "Ne20": (20, 10), "Na23": (23, 11), "Mg24": (24, 12), "Si28": (28, 14), "Fe56": (56, 26), "Ni56": (56, 28),
 })
 _BY_LOWER = {k.lower(): k for k in NUCLIDES}
 SUM_TOLERANCE = 1e-6

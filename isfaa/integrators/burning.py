@@ -1,0 +1,59 @@
+"""What both integrators do with a burning scene (``physics/burning``): the step bound,
+the explicit integrator's self-heating burn, and each step's composition and energy
+bookkeeping."""
+from __future__ import annotations
+
+import numpy as np
+
+from ..particles.particle_set import ParticleSet
+from .state import NumericalInstability, SimState
+
+SELF_HEATING_ITERATIONS = 30
+SELF_HEATING_TOLERANCE = 1e-10  # max |du| / u of the explicit burn's Newton on u
+
+
+def burning_timestep(physics, state: SimState) -> float:
+    """The burning's bound on the next step (inf without burning): |dT/dt| dt <= max_dlnT T
+    at the step's start (``NuclearBurning.timestep``)."""
+    burning, p = physics.burning, state.particles
+    if burning is None or state.eos_state is None:
+        return np.inf
+    return burning.timestep(p.xmass, p.rho, state.eos_state)
+
+
+def commit_burn(burning, x_start: np.ndarray, p: ParticleSet, burn, dt_burn: float) -> dict[str, float]:
+    """Give the particles ``p`` (the step's end; ``x_start``: their mass fractions at its
+    start) the burn's composition, their Y_e and abar
+    from it, and return the step's record: energy released ``e_nuc_step`` and lost to
+    neutrinos ``e_nu_step`` (erg), and the burning's step bound ``dt_burn``."""
+    p.xmass = burn.xmass
+    p.ye, p.abar, _ = burning.moments(p.xmass)
+    return {"e_nuc_step": burn.released(p.mass, x_start, burning.network), "e_nu_step": burn.lost(p.mass),
+            "dt_burn": dt_burn}
+
+
+def explicit_burn(physics, p: ParticleSet, dt: float, t_guess=None):
+    """The explicit step's burn, operator-split and self-heating: at the particles' (rho, u)
+    after the hydrodynamic update, find u' = u + S(rho, T(rho, u'), X0) by Newton on u'
+    (dS/du' = dS/dT dT/du'), with the backward-Euler burn of ``burn.py`` at each iterate.
+    Returns the burn at the solution and its heat S (u' - u to the tolerance); ``p.u`` is
+    left at u."""
+    burning = physics.burning
+    u_hydro = p.u.copy()
+    trial = p.copy()
+    for _ in range(SELF_HEATING_ITERATIONS):
+        state = physics.eos_state(trial, t_guess=t_guess)
+        try:
+            burn = burning.step(p.xmass, p.rho, state.temperature, dt)
+        except FloatingPointError as err:
+            raise NumericalInstability(str(err)) from None
+        g = trial.u - u_hydro - burn.source
+        du = -g / (1.0 - burn.ds_dt * state.dt_du)
+        trial.u = trial.u + du
+        t_guess = state.temperature
+        if np.max(np.abs(du) / np.abs(trial.u)) < SELF_HEATING_TOLERANCE:
+            state = physics.eos_state(trial, t_guess=t_guess)
+            burn = burning.step(p.xmass, p.rho, state.temperature, dt)
+            return burn, burn.source  # the heat is the burn's own, so the bookkeeping closes
+    raise NumericalInstability(f"self-heating burn did not converge in {SELF_HEATING_ITERATIONS} iterations "
+                               f"(dt = {dt:.4g} s)")
