@@ -404,11 +404,10 @@ def test_burn_options():
 @pytest.mark.parametrize("x0, rho, temp, dt", [
     pytest.param(X_ASH, 1e8, 1e9, 1e6, id="ash-1e8-1e9K-1e6s"),
     pytest.param(X_CO, 2.6e9, 1e9, 1e6, id="CO-2.6e9-1e9K-1e6s", marks=pytest.mark.xfail(
-        strict=True, raises=SystemError,
+        strict=True, raises=FloatingPointError,
         reason="BUG: I - dt J loses its identity part in round-off once dt |J| >~ 1/eps (6e17 "
-               "here: the p and 23Na rows become opposite, an exact zero pivot); burn._solve's "
-               "1/0 raises ZeroDivisionError inside the prange, surfacing as SystemError, not "
-               "the FloatingPointError step() documents")),
+               "here: the p and 23Na rows become opposite, an exact zero pivot), and Newton "
+               "cannot converge")),
     pytest.param(X_TRACES, 2.6e9, 1e9, 1e6, id="traces-2.6e9-1e9K-1e6s", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="BUG: undamped Newton converges to a non-physical root, X(ne20) = -3.0e-6, "
