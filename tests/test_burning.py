@@ -21,7 +21,7 @@ from pynucastro.screening import screen5 as pyna_screen5
 from isfaa.physics.burning import make_network
 from isfaa.physics.burning.burn import TOLERANCE
 from isfaa.physics.burning.neutrinos import neutrino_loss
-from isfaa.physics.burning.rates import energy_rate, load_network, zone_rhs
+from isfaa.physics.burning.rates import SCREENING_CODES, assemble_rhs, energy_rate, load_network, rate_constants, zone_rhs
 from isfaa.physics.burning.source import CompositionError, NuclearBurning
 
 # pynucastro has no partition-function table for p, 4He, 12C (first excited states >= 4.4
@@ -286,21 +286,36 @@ def _eps_nu(burning, xmass, rho, temp):
     return np.array([neutrino_loss(r, t, a, z)[0] for r, t, a, z in zip(rho, temp, abar, zbar)])
 
 
+def _weighted_rhs(burning, rho, temp, y, weights):
+    """sum_r stoich_r w_r R_r(Y, rho, T) and its d/dY (the burn's theta-weighted rates),
+    from the rate constants of ``rates.py`` (Chugunov screening: its plasma, n_e ~ sum Z Y,
+    is the start's exactly, since every reaction conserves charge)."""
+    net, ns, nr = NET, NET.n_species, len(NET.names)
+    k, dk_dt, dk_drho = np.empty(nr), np.empty(nr), np.empty(nr)
+    rate_constants(float(rho), float(temp), y, net.z, net.reactants, net.prefactor, net.dens_exp, net.set_start,
+                   net.sets, net.screen, net.pairs, SCREENING_CODES[burning.screening], k, dk_dt, dk_drho,
+                   np.empty((len(net.pairs), 4)))
+    ydot, jac = np.empty(ns), np.empty((ns, ns))
+    assemble_rhs(y, k * weights, net.reactants, net.stoich, ydot, jac, True)
+    return ydot, jac
+
+
 def _check_burn(burning, x0, rho0, temp0, rho, temp, dt):
-    """(a) the returned Y1 solves the theta-method
-        G(Y1) = Y1 - Y0 - dt [theta Ydot(Y1, rho, T) + (1 - theta) Ydot(Y0, rho0, T0)] = 0,
-    with Ydot from ``zone_rhs`` (Chugunov screening: its plasma, n_e ~ sum Z Y, is the
-    start's exactly, since every reaction and every Newton update conserves charge);
+    """(a) the returned Y1 solves the theta-method with a weight theta_r per reaction
+        G(Y1) = Y1 - Y0 - dt sum_r stoich_r [theta_r R_r(Y1, rho, T) + (1 - theta_r) R_r(Y0, rho0, T0)] = 0
+    (``burn.py``: the light particles' captures backward Euler, the rest ``theta``);
     (b) sum X = 1; (c) S = -N_A c^2 sum_k m_k (Y1 - Y0) - dt [theta eps_nu(rho, T) + (1 -
     theta) eps_nu(rho0, T0)], eps_nu at the start composition's abar, zbar."""
     theta, w = burning.theta, burning.theta * dt
+    weights = burning.reaction_theta
     res = _burn(burning, x0, rho, temp, dt, rho0, temp0)
     y0, y1 = x0 / NET.a, res.xmass / NET.a
     e_nu = w * _eps_nu(burning, x0, rho, temp) + (1 - theta) * dt * _eps_nu(burning, x0, rho0, temp0)
     for i in range(len(temp)):
-        ydot, jac, _, _ = zone_rhs(NET, rho[i], temp[i], y1[i])
-        ydot0, jac0, _, _ = zone_rhs(NET, rho0[i], temp0[i], y0[i])
-        g = y1[i] - y0[i] - w * ydot - (1 - theta) * dt * ydot0
+        ydot, jac = _weighted_rhs(burning, rho[i], temp[i], y1[i], weights)
+        ydot0, jac0 = _weighted_rhs(burning, rho0[i], temp0[i], y0[i], 1.0 - weights)
+        ydot, jac = ydot * dt / w, jac * dt / w  # the end's share, so that w ydot = dt sum theta_r ...
+        g = y1[i] - y0[i] - w * ydot - dt * ydot0
         # (a) to the burn's own Newton tolerance: the correction G still asks for, (I - w
         # J)^-1 G, is below TOLERANCE (max |dX| of an update; measured <= 3.6e-16), and G
         # itself is what an update of that size leaves, |I - w J| TOLERANCE / A (large
@@ -310,7 +325,7 @@ def _check_burn(burning, x0, rho0, temp0, rho, temp, dt):
         m = np.eye(NET.n_species) - w * jac
         correction = np.linalg.solve(m, -g)
         assert np.max(np.abs(correction) * NET.a) <= TOLERANCE, i
-        rate_sums = w * np.abs(jac) @ np.abs(y1[i]) + (1 - theta) * dt * np.abs(jac0) @ y0[i]
+        rate_sums = w * np.abs(jac) @ np.abs(y1[i]) + dt * np.abs(jac0) @ y0[i]
         bound = np.abs(m) @ (TOLERANCE / NET.a) + 16 * EPS * (np.abs(y1[i]) + y0[i] + rate_sums)
         assert np.all(np.abs(g) <= bound), (i, g, bound)
         # (b) baryons: every reaction conserves A, and so does each Newton update
@@ -346,12 +361,13 @@ def test_trapezoidal_burn_solves_and_conserves(dt):
     _check_burn(burning, BURN_X[1:], 0.99 * BURN_RHO[1:], 0.98 * BURN_T[1:], BURN_RHO[1:], BURN_T[1:], dt)
 
 
-@pytest.mark.xfail(strict=True, raises=FloatingPointError,
-                   reason="BUG (default theta = 1/2): the trapezoidal burn of C/O with 1e-4 free protons "
-                          "at 2.6e9 g/cc, 6e8 K does not converge for dt >= 1e-8 s: the explicit half "
-                          "(1 - theta) dt Ydot(Y0) overshoots the proton captures' ~1e-9 s")
-def test_trapezoidal_burn_with_free_protons():
-    _burn(NuclearBurning(), X_TRACES[None], BURN_RHO[:1], BURN_T[:1], 1e-6)
+@pytest.mark.parametrize("dt", [1e-6, 1.0])
+def test_trapezoidal_burn_with_free_protons(dt):
+    """C/O with 1e-4 free protons, ~1e5 x their quasi-equilibrium: a trapezoidal capture
+    would consume (1 - theta) dt R(Y0) >> Y0 from the start (Y_p < 0 for any dt >~ 1e-8 s),
+    so the light particles' captures are backward Euler (``burn.py``) and the burn solves."""
+    _check_burn(NuclearBurning(), X_TRACES[None], 0.99 * BURN_RHO[:1], 0.98 * BURN_T[:1], BURN_RHO[:1],
+                BURN_T[:1], dt)
 
 
 @pytest.mark.parametrize("theta, dt", [(1.0, 1e-3), (1.0, 1.0), (0.5, 1e-3), (0.5, 1.0)])
@@ -408,10 +424,8 @@ def test_burn_options():
         reason="BUG: I - dt J loses its identity part in round-off once dt |J| >~ 1/eps (6e17 "
                "here: the p and 23Na rows become opposite, an exact zero pivot), and Newton "
                "cannot converge")),
-    pytest.param(X_TRACES, 2.6e9, 1e9, 1e6, id="traces-2.6e9-1e9K-1e6s", marks=pytest.mark.xfail(
-        strict=True, raises=AssertionError,
-        reason="BUG: undamped Newton converges to a non-physical root, X(ne20) = -3.0e-6, "
-               "X(o16) = -4.5e-7, X(he4) = -1.2e-8")),
+    pytest.param(X_TRACES, 2.6e9, 1e9, 1e6, id="traces-2.6e9-1e9K-1e6s"),  # an update that would go
+    # negative takes a tenth of the abundance instead (burn.py): no longer the negative root
     pytest.param(X_TRACES, 2.6e9, 6e8, 1e3, id="traces-2.6e9-6e8K-1e3s", marks=pytest.mark.xfail(
         strict=True, raises=AssertionError,
         reason="BUG: undamped Newton converges to a non-physical root, X(c12) = -2.5e-3, "
@@ -459,8 +473,6 @@ def test_mass_fractions_errors(spec, words):
         assert word in str(info.value), (spec, str(info.value))
 
 
-@pytest.mark.xfail(strict=True, reason="BUG: a NaN fraction passes (NaN < 0 and |NaN - 1| > 1e-6 are "
-                                       "False) and every returned mass fraction is NaN")
 def test_mass_fractions_rejects_nan():
     with pytest.raises(CompositionError):
         NuclearBurning().mass_fractions("C12:nan,O16:0.5")

@@ -18,7 +18,8 @@ from typing import Any
 
 # error against the analytic/reference solution, first key present per group
 ERROR_KEYS = ("max_shell_error_at_0.9tc", "max_shell_error_to_0.75tc", "l1_density_error",
-              "shock_radius_rel_error", "temperature_max_error", "rho_c_max_rel_change", "energy_rel_error")
+              "shock_radius_rel_error", "temperature_max_error", "rho_c_max_rel_change", "t_runaway_rel_error",
+              "energy_rel_error")
 EQUAL_ERROR = 0.10  # "equal error": R <= 1 + EQUAL_ERROR
 SETTING_NAMES = {"courant_multiple": "K"}
 

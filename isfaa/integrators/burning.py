@@ -32,19 +32,22 @@ def commit_burn(burning, x_start: np.ndarray, p: ParticleSet, burn, dt_burn: flo
             "dt_burn": dt_burn}
 
 
-def explicit_burn(physics, p: ParticleSet, dt: float, t_guess=None):
+def explicit_burn(physics, p: ParticleSet, dt: float, rho0: np.ndarray, temp0: np.ndarray):
     """The explicit step's burn, operator-split and self-heating: at the particles' (rho, u)
     after the hydrodynamic update, find u' = u + S(rho, T(rho, u'), X0) by Newton on u'
-    (dS/du' = dS/dT dT/du'), with the backward-Euler burn of ``burn.py`` at each iterate.
+    (dS/du' = dS/dT dT/du'), with the burn of ``burn.py`` from the step's start (``rho0``,
+    ``temp0``) at each iterate.
     Returns the burn at the solution and its heat S (u' - u to the tolerance); ``p.u`` is
     left at u."""
     burning = physics.burning
     u_hydro = p.u.copy()
     trial = p.copy()
+    t_guess = temp0
+    start = burning.start(p.xmass, rho0, temp0, dt)
     for _ in range(SELF_HEATING_ITERATIONS):
         state = physics.eos_state(trial, t_guess=t_guess)
         try:
-            burn = burning.step(p.xmass, p.rho, state.temperature, dt)
+            burn = burning.step(start, p.rho, state.temperature)
         except FloatingPointError as err:
             raise NumericalInstability(str(err)) from None
         g = trial.u - u_hydro - burn.source
@@ -53,7 +56,7 @@ def explicit_burn(physics, p: ParticleSet, dt: float, t_guess=None):
         t_guess = state.temperature
         if np.max(np.abs(du) / np.abs(trial.u)) < SELF_HEATING_TOLERANCE:
             state = physics.eos_state(trial, t_guess=t_guess)
-            burn = burning.step(p.xmass, p.rho, state.temperature, dt)
+            burn = burning.step(start, p.rho, state.temperature)
             return burn, burn.source  # the heat is the burn's own, so the bookkeeping closes
     raise NumericalInstability(f"self-heating burn did not converge in {SELF_HEATING_ITERATIONS} iterations "
                                f"(dt = {dt:.4g} s)")

@@ -80,6 +80,7 @@ class ExplicitKDK:
         if not np.isfinite(dt) or dt <= 0:
             raise NumericalInstability(f"no finite time step (dt_Courant = {dt_courant})")
         p, r0 = state.particles, state.rates
+        rho0 = p.rho  # the burn's start state (the update below makes new arrays)
         with self.timers.section("update"):
             v_half = p.vel + 0.5 * dt * r0.acc
             u_half = p.u + 0.5 * dt * r0.du
@@ -93,7 +94,7 @@ class ExplicitKDK:
         if self.physics.burning is not None:
             x_start = p.xmass
             with self.timers.section("burning"):
-                burn, heat = explicit_burn(self.physics, p, dt, previous_temperature(state))
+                burn, heat = explicit_burn(self.physics, p, dt, rho0, state.eos_state.temperature)
             p.u = p.u + heat
             u_half = u_half + heat
             extra = commit_burn(self.physics.burning, x_start, p, burn, dt_burn)

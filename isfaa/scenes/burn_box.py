@@ -1,6 +1,9 @@
 """A uniform periodic box of carbon-oxygen matter at rest, burning: the one-zone check.
 
-A cubic lattice of ``nx``^3 equal particles at density ``rho``, temperature
+A body-centred cubic lattice of 2 ``nx``^3 equal particles (the simple cubic lattice is
+unstable in SPH: its transverse zig-zag mode at the grid's Nyquist wavenumber grew from
+round-off by e every ~2e-3 s at the defaults, with either kernel, eta 1.0-1.5 and
+grad-h on or off; the bcc lattice's kinetic energy stayed at round-off) at density ``rho``, temperature
 ``temperature`` and mass fractions ``composition``, with the full hydrodynamics on
 (continuity, pressure, viscosity) and nuclear burning with screening and thermal neutrino
 losses (``physics/burning``).  Nothing should move: every particle must follow the
@@ -8,7 +11,7 @@ isochoric one-zone runaway, which ``solutions.onezone`` integrates independently
 pynucastro's rates, screening and neutrino losses.  The run stops when the hottest
 particle reaches ``stop_temperature``; ``t_runaway`` is that crossing, interpolated in
 ln T between the last two steps.  The box's side only sets the particle spacing, so the
-sound-crossing (Courant) step: 1e7 cm with nx = 8 gives dt_Courant ~ 4e-4 s at the
+sound-crossing (Courant) step: 1e7 cm with nx = 8 gives dt_Courant ~ 2e-4 s at the
 defaults.
 """
 from __future__ import annotations
@@ -30,8 +33,10 @@ BURNING_PARAMS = {
     "screening": Param("chugunov_2007", str, "", "plasma screening of the rates (Chugunov et al. 2007, "
                        "screen5, or none)", choices=("chugunov_2007", "screen5", "none")),
     "neutrinos": Param(True, bool, "", "thermal neutrino losses (Itoh et al. 1996, as sneut5)"),
-    "max_dlnT": Param(0.01, float, "", "largest fractional temperature change per step (|dT/dt| dt <= "
+    "max_dlnT": Param(0.005, float, "", "largest fractional temperature change per step (|dT/dt| dt <= "
                       "max_dlnT T: resolves the runaway's timing)", positive=True, maximum=0.5),
+    "burn_theta": Param(0.5, float, "", "the burn's weight of the step's end: 1/2 trapezoidal (second order in "
+                        "the runaway's timing), 1 backward Euler (L-stable, first order)", minimum=0.5, maximum=1.0),
     "stop_temperature": Param(1e9, float, "K", "the run ends when the hottest particle reaches this "
                               "temperature (the runaway)", positive=True),
     "coulomb": Param(True, bool, "", "Coulomb (ion-ion) correction of the stellar EOS"),
@@ -41,7 +46,8 @@ NETWORK_TO_EOS = {"p": "H1", "he4": "He4", "c12": "C12", "o16": "O16", "ne20": "
 
 
 def make_burning(values) -> NuclearBurning:
-    return NuclearBurning(screening=values["screening"], neutrinos=values["neutrinos"], max_dlnT=values["max_dlnT"])
+    return NuclearBurning(screening=values["screening"], neutrinos=values["neutrinos"], max_dlnT=values["max_dlnT"],
+                          theta=values["burn_theta"])
 
 
 def parse_composition(burning: NuclearBurning, spec: str) -> np.ndarray:
@@ -66,7 +72,9 @@ class BurnBox(Scene):
     implicit_advice = ("the burning's max_dlnT bounds every step, so K matters only while the burning is slow; "
                        "implicit and explicit take the same burn per particle")
     params = {
-        "nx": Param(8, int, "particles", "particles per side of the cubic lattice", minimum=2),
+        "nx": Param(8, int, "particles", "lattice cells per side", minimum=2),
+        "lattice": Param("bcc", str, "", "particle lattice: body-centred cubic (2 nx^3 particles) or simple "
+                         "cubic (nx^3)", choices=("bcc", "cubic")),
         "rho": Param(2.6e9, float, "g/cm^3", "density", positive=True),
         "temperature": Param(7e8, float, "K", "initial temperature", positive=True),
         "composition": Param("C12:0.5,O16:0.5", str, "", "initial mass fractions of the network's nuclides "
@@ -90,14 +98,16 @@ class BurnBox(Scene):
         xmass = parse_composition(burning, values["composition"])
         eos = eos_of(burning, xmass, values["coulomb"])
         domain = Domain.periodic_box(3, -0.5 * side, 0.5 * side)
-        axis = side * (-0.5 + (np.arange(nx) + 0.5) / nx)
-        pos = np.stack([g.ravel() for g in np.meshgrid(axis, axis, axis, indexing="ij")], axis=1)
+        pos = lattice_positions(values["lattice"], nx, side)
         n = len(pos)
         mass = np.full(n, values["rho"] * side**3 / n)
         hydro = make_physics(values, 3, domain, self.physics_terms, eos)
         physics = replace(hydro, burning=burning)
-        rho, h = consistent_density(pos, mass, np.full(n, values["eta"] * side / nx), physics.kernel, values["eta"],
+        spacing = side / n ** (1.0 / 3.0)
+        rho, h = consistent_density(pos, mass, np.full(n, values["eta"] * spacing), physics.kernel, values["eta"],
                                     domain.box_lengths(), domain.lo)
+        scale = values["rho"] / np.mean(rho)  # SPH's density of the lattice is rho exactly (h keeps m / rho)
+        mass, rho = mass * scale, rho * scale
         u = eos.energy(rho, np.full(n, values["temperature"]))
         x = np.tile(xmass, (n, 1))
         ye, abar, _ = burning.moments(x)
@@ -133,6 +143,18 @@ class BurnBox(Scene):
         out.update(energy_bookkeeping(series))
         out.update(onezone_reference(setup, values, out))
         return out
+
+
+def lattice_positions(kind: str, nx: int, side: float) -> np.ndarray:
+    """Particle positions in the periodic cube [-side/2, side/2)^3: a simple cubic lattice
+    of nx^3, or body-centred cubic (two interleaved cubic lattices, 2 nx^3)."""
+    axis = side * (-0.5 + (np.arange(nx) + 0.5) / nx)
+    pos = np.stack([g.ravel() for g in np.meshgrid(axis, axis, axis, indexing="ij")], axis=1)
+    if kind == "bcc":
+        shifted = pos + 0.5 * side / nx
+        shifted[shifted >= 0.5 * side] -= side
+        pos = np.concatenate([pos, shifted])
+    return pos
 
 
 def runaway_time(t: np.ndarray, t_max: np.ndarray, stop: float) -> float:

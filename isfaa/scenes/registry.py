@@ -11,9 +11,10 @@ from .freefall import FreeFall
 from .heat_pulse import HeatPulseScene
 from .sedov import Sedov
 from .wd_accretion import WDAccretion
+from .wd_ignition import WDIgnition
 from .white_dwarf import WhiteDwarf
 
-BUILTIN = (Sedov, FreeFall, HeatPulseScene, WhiteDwarf, WDAccretion, BurnBox)
+BUILTIN = (Sedov, FreeFall, HeatPulseScene, WhiteDwarf, WDAccretion, BurnBox, WDIgnition)
 
 
 def available_scenes() -> dict[str, Scene]:

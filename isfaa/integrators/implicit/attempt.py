@@ -29,6 +29,7 @@ if TYPE_CHECKING:
     from .theta import ImplicitTheta
 
 LIST_PASSES = 3  # lists per attempt: the first, then rebuilt around an outrunning solution
+JUMP_FACTOR = 2.0  # a step whose burning changed ln T by more than this x max_dlnT is retried shorter
 
 
 @dataclass(kw_only=True)
@@ -87,6 +88,11 @@ def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
         y = result.y.reshape(y0.shape)
         residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
         q = residual.q
+        if residual.burn is not None:
+            jump = burn_jump(integ.physics.burning, state.eos_state.temperature, residual.ctx.eos_state.temperature)
+            if jump:
+                result.converged, result.reason = False, jump
+                return Attempt(result=result, form=form, rebuilds=rebuild)
         if nl.still_valid(q.pos, q.h, periods):  # every pair within 2 max(h_i, h_j) is listed
             state.particles, state.rates = q, residual.rates
             state.eos_state = residual.ctx.eos_state
@@ -102,6 +108,17 @@ def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
         spent = [result.iterations, result.linear_iterations]
         integ.neighbours.drop()
     raise NumericalInstability(f"particles moved beyond the neighbour list {LIST_PASSES} times in one step")
+
+
+def burn_jump(burning, t_start: np.ndarray, t_end: np.ndarray) -> str:
+    """Why a converged step is refused: the burning changed some particle's T by more than
+    ``JUMP_FACTOR`` x max_dlnT (the step bound predicts the change from the start's heating,
+    which the first steps of fresh fuel underestimate as the proton and alpha captures
+    start), or '' where it did not.  A refused step is retried at dt/2."""
+    jump = float(np.max(np.abs(np.log(t_end / t_start))))
+    if jump > JUMP_FACTOR * burning.max_dlnT:
+        return f"burning changed ln T by {jump:.3g} > {JUMP_FACTOR:g} x max_dlnT"
+    return ""
 
 
 def _solve(integ: ImplicitTheta, residual: StepResidual, jacobian, start: np.ndarray, scale: np.ndarray,

@@ -51,6 +51,8 @@ class StepResidual:
         self.drift0 = p0.pos + form.known_x
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.dt, self.burning = dt, integ.physics.burning
+        self.burn_start = (None if self.burning is None else   # the burn's known parts from the step's start
+                           self.burning.start(p0.xmass, p0.rho, state.eos_state.temperature, dt))
         self.y = self.q = self.rates = self.ctx = self.f = self.burn = None
         self._memo: list[tuple] = []  # (y, q, rates, ctx, f, burn) of the last evaluations, newest last
 
@@ -81,7 +83,8 @@ class StepResidual:
         if ctx.eos_state is None:
             ctx.eos_state = self.integ.physics.eos_state(q, t_guess=self.t_guess)
         try:
-            burn = self.burning.step(self.p0.xmass, q.rho, ctx.eos_state.temperature, self.dt)
+            # Newton's burn starts at the last trial state's (the outer iterates are close)
+            burn = self.burning.step(self.burn_start, q.rho, ctx.eos_state.temperature, derivatives=False)
         except FloatingPointError as err:
             raise NumericalInstability(str(err)) from None
         q.xmass = burn.xmass
@@ -99,7 +102,8 @@ class StepResidual:
     def _add_burn_jacobian(self, jac: BlockJacobian) -> None:
         """-dS/dy in F's energy row, stored as D += (dS/dy) / a (the Newton matrix is I - a D):
         dS/du = dS/dT dT/du, dS/drho = dS/drho|_T + dS/dT dT/drho|_u."""
-        s, b, iu = self.ctx.eos_state, self.burn, self.q.dim
+        s, iu = self.ctx.eos_state, self.q.dim
+        b = self.burning.step(self.burn_start, self.q.rho, s.temperature, guess=self.burn)  # with dS/dT, dS/drho
         diag = jac.diag_slot
         jac.blocks[diag, iu, iu] += b.ds_dt * s.dt_du / self.a
         jac.blocks[diag, iu, iu + 1] += (b.ds_drho + b.ds_dt * s.dt_drho) / self.a

@@ -486,6 +486,16 @@ def neutrino_loss(rho, temp, abar, zbar):
 
 
 @njit(cache=True, error_model="numpy")
+def neutrino_loss_value(rho, temp, abar, zbar):
+    """The thermal neutrino loss alone (erg/g/s; real arithmetic, ~5x cheaper than
+    ``neutrino_loss`` with its derivatives); 0 below T = 1e7 K."""
+    if temp < T_MIN:
+        return 0.0
+    p, l, f, b, r, _ = _sneut5(rho, temp, abar, zbar)
+    return p + l + f + b + r
+
+
+@njit(cache=True, error_model="numpy")
 def _losses_loop(rho, temp, abar, zbar, snu, dt, dr):
     for i in range(rho.size):
         snu[i], dt[i], dr[i] = neutrino_loss(rho[i], temp[i], abar[i], zbar[i])

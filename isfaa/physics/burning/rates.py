@@ -83,7 +83,7 @@ def load_network() -> Network:
                    np.array([r[5] for r in data.REACTIONS]))
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _reaclib(sets, start, stop, t9):
     """sum_s lambda_s(T9) and its d/dT9."""
     t9i = 1.0 / t9
@@ -103,7 +103,7 @@ def _reaclib(sets, start, stop, t9):
     return lam, dlam
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _pair_screening(code, pairs, temp, rho, y, z, out):
     """ln f and its d/dT, d/drho (fixed Y) and d/dn_e (Chugunov only) per screened pair:
     out[p] = (ln f, dT, drho, dne)."""
@@ -127,7 +127,7 @@ def _pair_screening(code, pairs, temp, rho, y, z, out):
             out[p, 0], out[p, 1], out[p, 2], out[p, 3] = 0.0, 0.0, 0.0, 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def rhs(rho, temp, y, z, a, reactants, stoich, prefactor, dens_exp, set_start, sets, screen, pairs, code,
         ydot, dydot_dy, dydot_dt, dydot_drho, scr):
     """dY/dt of one zone into ``ydot`` and its derivatives d/dY (ns, ns), d/dT, d/drho.
@@ -197,3 +197,67 @@ def zone_rhs(net: Network, rho: float, temp: float, y: np.ndarray, screening: st
 def energy_rate(net: Network, ydot: np.ndarray) -> float:
     """eps_nuc = -N_A c^2 sum_k dY_k/dt m_k (erg/g/s)."""
     return float(-np.dot(net.mass_defect, ydot))
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rate_constants(rho, temp, y, z, reactants, prefactor, dens_exp, set_start, sets, screen, pairs, code,
+                   k, dk_dt, dk_drho, scr):
+    """k_r = c_r rho^(n_r) lambda_r(T) f_r (every factor of R_r but the abundances) and its d/dT,
+    d/drho, with the screening at the plasma of abundances ``y`` (a burn takes its step's
+    starting composition here: ``burn.py``)."""
+    t9 = temp * 1e-9
+    _pair_screening(code, pairs, temp, rho, y, z, scr)
+    for r in range(reactants.shape[0]):
+        lam, dlam = _reaclib(sets, set_start[r], set_start[r + 1], t9)
+        lnf = 0.0
+        dlnf_dt = 0.0
+        dlnf_drho = 0.0
+        for q in range(2):
+            p = screen[r, q]
+            if p >= 0:
+                lnf += scr[p, 0]
+                dlnf_dt += scr[p, 1]
+                dlnf_drho += scr[p, 2]
+        kr = prefactor[r] * rho ** dens_exp[r] * lam * np.exp(lnf)
+        k[r] = kr
+        dk_dt[r] = kr * (dlnf_dt + 1e-9 * (dlam / lam if lam > 0.0 else 0.0))
+        dk_drho[r] = kr * (dens_exp[r] / rho + dlnf_drho)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def assemble_rhs(y, k, reactants, stoich, ydot, dydot_dy, want_jacobian):
+    """dY/dt = sum_r stoich_r k_r prod_j Y_j at fixed rate constants k, and (``want_jacobian``)
+    d/dY by the product rule over the reactants."""
+    ns = y.size
+    ydot[:] = 0.0
+    if want_jacobian:
+        dydot_dy[:, :] = 0.0
+    for r in range(reactants.shape[0]):
+        j0, j1, j2 = reactants[r, 0], reactants[r, 1], reactants[r, 2]
+        y0 = y[j0]
+        y1 = y[j1] if j1 >= 0 else 1.0
+        y2 = y[j2] if j2 >= 0 else 1.0
+        rate = k[r] * y0 * y1 * y2
+        for s in range(ns):
+            nu = stoich[r, s]
+            if nu == 0.0:
+                continue
+            ydot[s] += nu * rate
+            if want_jacobian:
+                c = nu * k[r]
+                dydot_dy[s, j0] += c * y1 * y2
+                if j1 >= 0:
+                    dydot_dy[s, j1] += c * y0 * y2
+                if j2 >= 0:
+                    dydot_dy[s, j2] += c * y0 * y1
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rate_derivative(y, dk, reactants, stoich, out):
+    """sum_r stoich_r dk_r prod_j Y_j: dY/dt's derivative along a rate-constant derivative dk."""
+    out[:] = 0.0
+    for r in range(reactants.shape[0]):
+        j1, j2 = reactants[r, 1], reactants[r, 2]
+        rate = dk[r] * y[reactants[r, 0]] * (y[j1] if j1 >= 0 else 1.0) * (y[j2] if j2 >= 0 else 1.0)
+        for s in range(y.size):
+            out[s] += stoich[r, s] * rate

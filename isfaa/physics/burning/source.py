@@ -12,7 +12,7 @@ local to each particle, taken over a whole step (``burn.py``):
   dT/dt = (eps_nuc - eps_nu) / c_v), so a runaway's timing is resolved, not only Newton's
   convergence.
 The EOS sees the composition of the step's start (Y_e and abar change by < 1e-3 per step
-at max_dlnT = 0.01).  Energy bookkeeping: each step's released energy and neutrino losses
+at max_dlnT = 0.005).  Energy bookkeeping: each step's released energy and neutrino losses
 (erg, summed over particles) go into the run's series ``e_nuc`` and ``e_nu``.
 """
 from __future__ import annotations
@@ -21,8 +21,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .burn import burn_particles, heating_rates
+from .burn import burn_particles, heating_rates, start_terms
 from .rates import SCREENING_CODES, Network, load_network
+
+
+LIGHT_SPECIES = ("p", "he4")  # their captures (lifetimes 1e-9-1e-3 s at ignition) are backward Euler in the burn
 
 
 class CompositionError(ValueError):
@@ -50,26 +53,51 @@ class BurnStep:
 
 
 @dataclass(frozen=True)
+class BurnStart:
+    """A step's start for the burn: molar abundances Y0, the known parts (``burn.start_terms``),
+    the start composition's abar, zbar (the screening's and the losses'), and dt."""
+
+    y0: np.ndarray
+    known: np.ndarray
+    enu_known: np.ndarray
+    abar: np.ndarray
+    zbar: np.ndarray
+    dt: float
+
+
+@dataclass(frozen=True)
 class NuclearBurning:
     """The carbon-burning network with screening and thermal neutrino losses (module
     docstring).  ``screening``: chugunov_2007 | screen5 | none; ``max_dlnT``: the largest
-    fractional temperature change per step the step control allows."""
+    fractional temperature change per step the step control allows; ``theta``: the burn's
+    weight of the step's end for fuel, ash and the neutrino losses (``burn.py``: 1/2
+    trapezoidal, 1 backward Euler; the light particles' captures take 1 always)."""
 
     screening: str = "chugunov_2007"
     neutrinos: bool = True
-    max_dlnT: float = 0.01
+    max_dlnT: float = 0.005
+    theta: float = 0.5
     network: Network = field(default_factory=load_network)
     name: str = "burning"
 
     def __post_init__(self) -> None:
         if self.screening not in SCREENING_CODES:
             raise ValueError(f"screening must be one of {', '.join(SCREENING_CODES)}, got '{self.screening}'")
+        if not 0.5 <= self.theta <= 1.0:
+            raise ValueError(f"burn theta must be in [0.5, 1], got {self.theta}")
         if not 0.0 < self.max_dlnT <= 0.5:
             raise ValueError(f"max_dlnT must be in (0, 0.5], got {self.max_dlnT}")
 
     @property
     def species(self) -> tuple:
         return self.network.species
+
+    @property
+    def reaction_theta(self) -> np.ndarray:
+        """The burn's weight per reaction: 1 for the captures of the light particles
+        (``LIGHT_SPECIES`` among the reactants), ``theta`` for the rest (``burn.py``)."""
+        light = [self.species.index(s) for s in LIGHT_SPECIES]
+        return np.array([1.0 if np.isin(row, light).any() else self.theta for row in self.network.reactants])
 
     # -- composition ----------------------------------------------------------------
     def mass_fractions(self, spec: str) -> np.ndarray:
@@ -86,7 +114,12 @@ class NuclearBurning:
                 x[self.species.index(key)] += float(value)
             except ValueError:
                 raise CompositionError(f"composition entry '{item}': fraction '{value}' is not a number") from None
-        if np.any(x < 0) or abs(x.sum() - 1.0) > 1e-6:
+        if not np.all(np.isfinite(x)):
+            raise CompositionError(f"composition '{spec}': every fraction must be a finite number")
+        if np.any(x < 0):
+            bad = ", ".join(f"{s}:{v:g}" for s, v in zip(self.species, x) if v < 0)
+            raise CompositionError(f"composition '{spec}': fractions must be >= 0, got {bad}")
+        if abs(x.sum() - 1.0) > 1e-6:
             raise CompositionError(f"composition '{spec}': fractions must be >= 0 and sum to 1, got sum {x.sum():.6g}")
         return x / x.sum()
 
@@ -103,19 +136,42 @@ class NuclearBurning:
         return (net.z, net.a, net.mass_defect, net.reactants, net.stoich, net.prefactor, net.dens_exp,
                 net.set_start, net.sets, net.screen, net.pairs, SCREENING_CODES[self.screening], self.neutrinos)
 
-    def step(self, xmass0: np.ndarray, rho: np.ndarray, temp: np.ndarray, dt: float) -> BurnStep:
-        """Burn every particle over dt at its end state (rho, T) from X0 (``burn.py``);
-        raises FloatingPointError naming the particle where the burn does not converge."""
+    def start(self, xmass0: np.ndarray, rho0: np.ndarray, temp0: np.ndarray, dt: float) -> "BurnStart":
+        """The step's known parts from its start state (``burn.start_terms``), shared by every
+        residual evaluation of the step."""
         n, ns = xmass0.shape
         _, abar, zbar = self.moments(xmass0)
+        y0 = xmass0 / self.network.a
+        known, enu_known = np.empty((n, ns)), np.empty(n)
+        net = self.network
+        start_terms(np.ascontiguousarray(rho0, dtype=np.float64), np.ascontiguousarray(temp0, dtype=np.float64), y0,
+                    float(dt), self.reaction_theta, self.theta, abar, zbar, net.z, net.reactants, net.stoich, net.prefactor, net.dens_exp,
+                    net.set_start, net.sets, net.screen, net.pairs, SCREENING_CODES[self.screening], self.neutrinos,
+                    known, enu_known)
+        return BurnStart(y0, known, enu_known, abar, zbar, float(dt))
+
+    def step(self, start: "BurnStart", rho: np.ndarray, temp: np.ndarray, derivatives: bool = True,
+             guess: "BurnStep | None" = None) -> BurnStep:
+        """Burn every particle over the step of ``start`` to its end state (rho, T)
+        (``burn.py``, weight ``theta``), with dS/dT, dS/drho where ``derivatives`` (else NaN:
+        a residual evaluation needs S alone), Newton starting from ``guess``'s composition
+        (default the start's); raises FloatingPointError naming the particle where the burn
+        does not converge."""
+        n, ns = start.y0.shape
         y1, out = np.empty((n, ns)), [np.empty(n) for _ in range(4)]
+        if not derivatives:
+            out[1][:] = out[2][:] = np.nan
         iterations = np.empty(n, np.int64)
-        burn_particles(np.ascontiguousarray(rho), np.ascontiguousarray(temp), xmass0 / self.network.a, float(dt),
-                       abar, zbar, *self._args(), y1, *out, iterations)
-        if np.any(iterations < 0):
-            i = int(np.argmin(iterations))
+        y_guess = start.y0 if guess is None else guess.xmass / self.network.a
+        burn_particles(start.known, start.enu_known, np.ascontiguousarray(rho, dtype=np.float64),
+                       np.ascontiguousarray(temp, dtype=np.float64), start.y0, y_guess,
+                       self.reaction_theta, start.dt, self.theta * start.dt,
+                       start.abar, start.zbar, *self._args(), bool(derivatives), y1, *out, iterations)
+        bad = (iterations < 0) | ~np.isfinite(out[0])
+        if np.any(bad):
+            i = int(np.argmax(bad))
             raise FloatingPointError(f"nuclear burn did not converge at particle {i} "
-                                     f"(rho = {rho[i]:.4g} g/cc, T = {temp[i]:.4g} K, dt = {dt:.4g} s)")
+                                     f"(rho = {rho[i]:.4g} g/cc, T = {temp[i]:.4g} K, dt = {start.dt:.4g} s)")
         return BurnStep(y1 * self.network.a, *out)
 
     def heating(self, xmass: np.ndarray, rho: np.ndarray, temp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -36,8 +36,12 @@ class OneZoneResult:
 
 @functools.lru_cache(maxsize=1)
 def _network():
+    import warnings
+
     import pynucastro as pyna
-    return pyna.network_helper(list(NUCLEI), use_tabular_rates=False)
+    with warnings.catch_warnings():  # the reverse rates' nuclei without partition-function tables (p, 4He, 12C)
+        warnings.simplefilter("ignore", UserWarning)
+        return pyna.network_helper(list(NUCLEI), use_tabular_rates=False)
 
 
 def _screen(name: str):
@@ -53,6 +57,7 @@ def onezone_runaway(rho: float, temperature: float, xmass: np.ndarray, eos, *, t
     start) and whose Coulomb setting is the run's."""
     import pynucastro as pyna
     from pynucastro.neutrino_cooling import sneut5
+    from pynucastro.rates.rate import ThermoState
 
     net = _network()
     nuclei = list(net.unique_nuclei)
@@ -74,8 +79,9 @@ def onezone_runaway(rho: float, temperature: float, xmass: np.ndarray, eos, *, t
         temp, zbar, abar = temperature_of(y, u, last_t[0])
         last_t[0] = temp
         comp = pyna.Composition(nuclei)
-        comp.set_array(y * a)
-        ydots = net.evaluate_ydots(rho, temp, comp, screen_func=screen)
+        for nucleus, x in zip(nuclei, y * a):
+            comp.set_nuc(nucleus, float(x))
+        ydots = net.evaluate_ydots(ThermoState(rho=rho, T=temp, comp=comp), screen_func=screen)
         ydot = np.array([ydots[n] for n in nuclei])
         eps_nu = sneut5(rho, temp, abar=abar, zbar=zbar) if neutrinos else 0.0
         return np.concatenate([ydot, [-(mass_erg @ ydot) - eps_nu, eps_nu]])

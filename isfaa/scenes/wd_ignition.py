@@ -1,0 +1,226 @@
+"""Carbon ignition in the hot core of a near-Chandrasekhar C/O white dwarf (3D, CGS).
+
+The star: the isothermal 1D model (``temperature``, ``composition``, stellar EOS with the
+Coulomb term) of central density ``rho_c``; its mass M is that of the hydrostatic
+structure integrated outward from rho_c (``stars.hydrostatic``), and the white_dwarf
+scene's ``star_spec`` (its root find of rho_c on M) then rebuilds and caches the model,
+so the 1D model, the lattice star and its relaxation are the white_dwarf scene's of mass
+M with coulomb on (the same cache entries).  Default: rho_c = 2.6e9 g/cc -> M = 1.3694
+Msun, R = 1904 km.  The 1D models reach rho_c in MODEL_RHO_C_RANGE (the bracket of
+``model_of_mass``).
+The hot core (the issue's "your choice, documented"): the cold star is relaxed (and
+cached) as the white_dwarf scene relaxes it, then the particles of enclosed mass <=
+``core_mass`` (sorted by radius from the centre of mass) get u(rho, core_temperature) at
+their own density, and every other particle u(rho, temperature), with the stellar EOS.
+Heating after the relaxation keeps the core's entropy exactly as given (the relaxation's
+first phase resets u to the isotherm at every step); the price is that the core's extra thermal pressure is not in
+equilibrium: at rho = 2.6e9 g/cc P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (8e8 K:
+1.03 %, 9e8 K: 1.16 %; summary ``core_pressure_excess``, at the star's own central
+particles), so the star adjusts on a dynamical time, 1/sqrt(G rho_mean) = 0.40 s at the
+default: the core expands and rho_c oscillates about a slightly lower value
+(``rho_c_min_over_initial``).  The envelope's reset to the isotherm undoes the viscous
+heating of the relaxation's adiabatic probes.
+Resolution: SPH cannot hold a near-Chandrasekhar core at low n.  The 500- and
+1000-particle lattice stars at the default rho_c do not relax (measured at n = 1000, cubic
+spline: rho_c falls from 2.4e9 to 1.2e8 g/cc over 22 t_dyn of damped relaxation, the
+probes never below 1.6e-4 |E_grav|, then the surface comes apart; Wendland C2 alike: a
+RelaxationError, exit 1, nothing cached); small runs take
+``relax=false``, the lattice star with the 1D model's m(r) and its SPH density (rho_c
+0.85 x the model's at n = 500), which then adjusts on its own dynamical time.
+``rho_c_over_model`` says how far a star is from its 1D model.
+Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
+particle burns in place; the run stops when the hottest particle reaches
+``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
+(radius from the centre of mass, density) that particle is.  The reference
+``t_runaway_onezone`` is pynucastro's isochoric one-zone runaway (``solutions.onezone``)
+at the star's initial rho_c (the central particles' mean) and core_temperature; at rho = 2.6e9 it takes 8.14 s from
+7e8 K, 0.489 s from 8e8 K, 0.0389 s from 9e8 K, so only the coolest default core lives
+long enough for the star's dynamical adjustment and convective motion (peak E_kin) to
+matter.
+"""
+from __future__ import annotations
+
+from dataclasses import replace
+from functools import lru_cache
+
+import numpy as np
+
+from ..io.gadget import SnapshotUnits
+from ..params import Param, ParameterError
+from ..particles.particle_set import Domain
+from ..physics.eos.base import EOSRangeError
+from ..stars.hydrostatic import integrate_structure, tabulated_law
+from ..units import G_NEWTON, M_SUN
+from .base import SceneSetup, make_physics
+from .burn_box import (BURNING_PARAMS, NETWORK_TO_EOS, energy_bookkeeping, make_burning, parse_composition,
+                       runaway_time)
+from .white_dwarf import (MODEL_DENSITY_RANGE, WHITE_DWARF_PARAMS, WhiteDwarf, central_mask, central_values,
+                          make_star_eos, star_spec)
+
+MODEL_RHO_C_RANGE = (1e5, 1e11)  # g/cc: model_of_mass's bracket in rho_c (stars/hydrostatic.py)
+ONEZONE_TIME_FACTOR = 10.0  # the one-zone reference integrates up to this x t_end (nan if no runaway)
+
+# the white dwarf's star-building, gravity, viscosity and solver defaults; the mass follows
+# from rho_c, the EOS is the stellar one (burning needs T and per-particle Y_e, abar)
+_STAR_PARAMS = {k: p for k, p in WHITE_DWARF_PARAMS.items()
+                if k not in ("mass", "eos", "coulomb", "composition", "temperature", "n", "t_end", "snap_dt",
+                             "pulse_velocity")}
+
+IGNITION_PARAMS = {
+    "rho_c": Param(2.6e9, float, "g/cm^3", f"central density of the isothermal 1D model (sets the star's mass; "
+                   f"models reach {MODEL_RHO_C_RANGE[0]:g} .. {MODEL_RHO_C_RANGE[1]:g})", positive=True),
+    "core_temperature": Param(7e8, float, "K", "temperature given to the core after the relaxation",
+                              positive=True),
+    "core_mass": Param(0.1, float, "Msun", "mass of the hot core (the particles nearest the centre of mass)",
+                       positive=True),
+    "temperature": Param(1e7, float, "K", "temperature of the envelope and of the isothermal 1D model",
+                         positive=True),
+    "composition": Param("C12:0.5,O16:0.5", str, "", "mass fractions of the network's nuclides (p, he4, c12, "
+                         "o16, ne20, na23, mg24), e.g. 'C12:0.5,O16:0.5'"),
+    "n": Param(10000, int, "particles", "number of SPH particles", minimum=100),
+}
+
+
+@lru_cache(maxsize=16)
+def model_mass(composition: str, temperature: float, rho_c: float, coulomb: bool) -> float:
+    """Mass (g) of the isothermal hydrostatic model of central density ``rho_c``, with the
+    pressure law the white_dwarf scene's 1D models use (``_star_spec``)."""
+    eos = make_star_eos("stellar", composition, coulomb)
+    try:
+        law = tabulated_law(lambda rho: eos.isothermal_pressure(rho, temperature), *MODEL_DENSITY_RANGE)
+        return integrate_structure(law, rho_c).mass
+    except (EOSRangeError, RuntimeError) as err:
+        raise ParameterError(f"parameter 'rho_c' = {rho_c:g} g/cc: no isothermal model at T = {temperature:g} K "
+                             f"({err})") from None
+
+
+def eos_composition(burning, xmass: np.ndarray) -> str:
+    """The stellar EOS's composition string of network mass fractions (e.g. 'C12:0.5,O16:0.5')."""
+    return ",".join(f"{NETWORK_TO_EOS[s]}:{float(x)!r}" for s, x in zip(burning.species, xmass) if x > 0)
+
+
+class WDIgnition(WhiteDwarf):
+    name = "wd_ignition"
+    description = "near-Chandrasekhar C/O white dwarf with a hot core running away by carbon burning (CGS)"
+    physics_terms = ("continuity", "pressure", "viscosity", "gravity", "burning")
+    implicit_advice = ("the burning's max_dlnT bounds every step once the core burns fast, so K matters only "
+                       "while the runaway is slow")
+    params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
+              "t_end": Param(20.0, float, "s", "end time, if the runaway has not stopped the run before "
+                             "(one-zone runaway at the defaults: 8.1 s)", positive=True),
+              "snap_dt": Param(1.0, float, "s", "simulated time between snapshots", positive=True)}
+
+    # -- the star ---------------------------------------------------------------------
+    def star_values(self, values) -> dict:
+        """The white_dwarf scene's parameters of this star: its mass from rho_c, the stellar
+        EOS, the composition in the EOS's spelling (ParameterError where there is no model)."""
+        lo, hi = MODEL_RHO_C_RANGE
+        if not lo <= values["rho_c"] <= hi:
+            raise ParameterError(f"parameter 'rho_c' = {values['rho_c']:g} g/cc is outside the 1D models' "
+                                 f"range [{lo:g}, {hi:g}] g/cc")
+        burning = make_burning(values)
+        comp = eos_composition(burning, parse_composition(burning, values["composition"]))
+        mass = model_mass(comp, values["temperature"], values["rho_c"], values["coulomb"])
+        return {**values, "mass": mass / M_SUN, "eos": "stellar", "composition": comp, "pulse_velocity": 0.0}
+
+    def validate(self, values) -> None:
+        if values["stop_temperature"] <= values["core_temperature"]:
+            raise ParameterError(f"parameter 'stop_temperature' = {values['stop_temperature']:g} must exceed "
+                                 f"'core_temperature' = {values['core_temperature']:g}")
+        star = self.star_values(values)
+        star_spec(star)
+        mass, particle = star["mass"], star["mass"] / values["n"]
+        if values["core_mass"] >= mass:
+            raise ParameterError(f"parameter 'core_mass' = {values['core_mass']:g} Msun must be below the star's "
+                                 f"mass {mass:.5g} Msun (rho_c = {values['rho_c']:g} g/cc)")
+        if values["core_mass"] < particle:
+            raise ParameterError(f"parameter 'core_mass' = {values['core_mass']:g} Msun holds no particle (each "
+                                 f"has {particle:.3g} Msun at n = {values['n']})")
+
+    def build(self, values) -> SceneSetup:
+        star = self.star_values(values)
+        spec = star_spec(star)
+        burning = make_burning(values)
+        xmass = parse_composition(burning, values["composition"])
+        domain = Domain.open(3, spec.model.radius)
+        hydro = make_physics(star, 3, domain, WhiteDwarf.physics_terms, spec.eos, G_NEWTON, values["softening"])
+        p, info = self.initial_particles(star, spec, hydro, domain)  # the cold star, relaxed without burning
+        core = hot_core(p, values["core_mass"] * M_SUN)
+        temp = np.full(p.n, values["temperature"])
+        temp[core] = values["core_temperature"]
+        p.u = spec.eos.energy(p.rho, temp)
+        p.xmass = np.tile(xmass, (p.n, 1))
+        p.ye, p.abar, _ = burning.moments(p.xmass)
+        centre = central_mask(p)
+        hot = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["core_temperature"])).pressure
+        cold = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["temperature"])).pressure
+        data = {"spec": spec, "relax": info, "xmass0": xmass, "core": core, "mass": star["mass"],
+                "core_pressure_excess": float(np.mean(hot / cold) - 1.0)}
+        return SceneSetup(p, domain, replace(hydro, burning=burning), SnapshotUnits.cgs(), data=data)
+
+    # -- per step -----------------------------------------------------------------------
+    def stop_reason(self, setup, p, t, values) -> str:
+        t_max = float(np.max(setup.physics.eos_state(p).temperature))
+        if t_max >= values["stop_temperature"]:
+            return f"hottest particle at T = {t_max:.4g} K >= stop_temperature = {values['stop_temperature']:.4g} K"
+        return ""
+
+    def diagnostics(self, setup, p, t, values) -> dict[str, float]:
+        temp = setup.physics.eos_state(p).temperature
+        k = int(np.argmax(temp))
+        com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+        central = central_values(setup, p)
+        return {"rho_c": central["rho_c"], "T_c": central["T_c"], "T_max": float(temp[k]),
+                "r_hottest": float(np.linalg.norm(p.pos[k] - com)), "rho_hottest": float(p.rho[k])}
+
+    def summary(self, setup, p, t, series, values) -> dict[str, float]:
+        spec = setup.data["spec"]
+        stop = values["stop_temperature"]
+        ran_away = bool(series["T_max"][-1] >= stop)
+        nan = float("nan")
+        e_grav0 = abs(float(series["e_pot"][0]))
+        burned = series["e_tot"] - series["e_tot"][0] - series["e_nuc"] + series["e_nu"]
+        out = {
+            "t_runaway": runaway_time(series["t"], series["T_max"], stop),
+            "runaway_radius": float(series["r_hottest"][-1]) if ran_away else nan,
+            "runaway_density": float(series["rho_hottest"][-1]) if ran_away else nan,
+            **energy_bookkeeping(series),
+            "e_kin_max": float(np.max(series["e_kin"])),
+            "e_kin_max_over_e_grav": float(np.max(series["e_kin"])) / e_grav0,
+            # the hydrodynamics' and gravity's own drift, the burning's energy taken out
+            "energy_drift_over_e_grav": float(np.max(np.abs(burned))) / e_grav0,
+            "model_mass": setup.data["mass"], "model_rho_c": spec.model.rho_c, "model_radius": spec.model.radius,
+            "rho_c_over_model": float(series["rho_c"][0]) / spec.model.rho_c,
+            "rho_c_initial": float(series["rho_c"][0]), "rho_c_final": float(series["rho_c"][-1]),
+            "rho_c_min_over_initial": float(np.min(series["rho_c"]) / series["rho_c"][0]),
+            "T_c_initial": float(series["T_c"][0]), "T_c_final": float(series["T_c"][-1]),
+            "T_max_final": float(series["T_max"][-1]),
+            "core_particles": float(len(setup.data["core"])),
+            "core_mass_actual": float(np.sum(p.mass[setup.data["core"]])) / M_SUN,
+            "core_pressure_excess": setup.data["core_pressure_excess"],
+            "t_dyn": spec.t_dyn, "dynamical_times": t / spec.t_dyn,
+        }
+        out["t_runaway_onezone"] = onezone_time(setup, values, out["rho_c_initial"])
+        out.update({f"relax_{k}" if not k.startswith("relax") else k: v for k, v in setup.data["relax"].items()})
+        return out
+
+
+def hot_core(p, core_mass: float) -> np.ndarray:
+    """Indices of the particles nearest the centre of mass whose enclosed mass (their own
+    included) is <= ``core_mass``."""
+    com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
+    order = np.argsort(np.sum((p.pos - com) ** 2, axis=1), kind="stable")
+    enclosed = np.cumsum(p.mass[order])
+    return np.sort(order[enclosed <= core_mass * (1.0 + 1e-12)])
+
+
+def onezone_time(setup, values, rho_c: float) -> float:
+    """pynucastro's isochoric one-zone runaway time from (rho_c, core_temperature), up to
+    ONEZONE_TIME_FACTOR t_end (nan without pynucastro or without a runaway by then)."""
+    from .solutions import onezone
+    if not onezone.available():
+        return float("nan")
+    ref = onezone.onezone_runaway(rho_c, values["core_temperature"], setup.data["xmass0"], setup.physics.eos,
+                                  t_stop=values["stop_temperature"], screening=values["screening"],
+                                  neutrinos=values["neutrinos"], t_max=ONEZONE_TIME_FACTOR * values["t_end"])
+    return ref.t_runaway
