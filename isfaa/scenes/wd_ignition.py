@@ -26,8 +26,20 @@ spline: rho_c falls from 2.4e9 to 1.2e8 g/cc over 22 t_dyn of damped relaxation,
 probes never below 1.6e-4 |E_grav|, then the surface comes apart; Wendland C2 alike: a
 RelaxationError, exit 1, nothing cached); small runs take
 ``relax=false``, the lattice star with the 1D model's m(r) and its SPH density (rho_c
-0.85 x the model's at n = 500), which then adjusts on its own dynamical time.
+0.85 x the model's at n = 500, 0.91 at n = 1000), which is far from SPH equilibrium: at
+n = 1000 with an 8e8 K core its E_kin reached 2.5e-3 |E_grav| in 0.05 s and shock-heated
+an envelope particle (r = 0.48 R, 2e8 g/cc) to the stop temperature at t = 0.053 s, long
+before any burning (one-zone 0.67 s): fine for tests of the machinery, not for ignition.
 ``rho_c_over_model`` says how far a star is from its 1D model.
+Measured ignition (n = 1000, cubic spline, relax_tol 1e-4, core 8e8 K; that star relaxed
+in 2 probes only with the damping time raised from 0.3 to 1.0 t_dyn, stored in a private
+cache, which the scene then read): rho_c_over_model 0.194 (5.06e8 g/cc), core pressure
+excess 1.9 %, peak E_kin 1.6e-4 |E_grav|, t_runaway 16.01 s explicit (4216 steps,
+203 s wall) and 17.92 s implicit K = 100 (2319 steps, 57 rejected, mean dt 2.0
+dt_Courant, 268 s wall), against 46.1 s one-zone at (5.06e8 g/cc, 8e8 K): the hottest
+particle (near the centre, at rho_c) is heated by the flow (compression, artificial
+viscosity: T_max 8.17e8 K at 1 s on a particle at 0.8 rho_c) as well as by burning,
+and the central mean T falls (8e8 -> 6.8e8 K explicit) as cold matter mixes in.
 Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
 particle burns in place; the run stops when the hottest particle reaches
 ``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
