@@ -39,7 +39,9 @@ excess 1.9 %, peak E_kin 1.6e-4 |E_grav|, t_runaway 16.01 s explicit (4216 steps
 dt_Courant, 268 s wall), against 46.1 s one-zone at (5.06e8 g/cc, 8e8 K): the hottest
 particle (near the centre, at rho_c) is heated by the flow (compression, artificial
 viscosity: T_max 8.17e8 K at 1 s on a particle at 0.8 rho_c) as well as by burning,
-and the central mean T falls (8e8 -> 6.8e8 K explicit) as cold matter mixes in.
+and the central mean T falls (8e8 -> 6.8e8 K explicit) as cold matter mixes in.  With a
+9e8 K core the burning leads: 3.113 s explicit (819 steps, 48 s wall), 3.003 s implicit
+K = 100 (733 steps, 22 rejected, mean dt 1.08 dt_Courant, 194 s wall), one-zone 2.834 s.
 Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
 particle burns in place; the run stops when the hottest particle reaches
 ``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
