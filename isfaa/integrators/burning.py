@@ -51,7 +51,9 @@ def explicit_burn(physics, p: ParticleSet, dt: float, rho0: np.ndarray, temp0: n
         except FloatingPointError as err:
             raise NumericalInstability(str(err)) from None
         g = trial.u - u_hydro - burn.source
-        du = -g / (1.0 - burn.ds_dt * state.dt_du)
+        # Newton on u' (damped where the burn's heating outgrows u': 1 - dS/du' <= 0.1 means
+        # the step is near a runaway within itself, which the step bound should prevent)
+        du = -g / np.maximum(1.0 - burn.ds_dt * state.dt_du, 0.1)
         trial.u = trial.u + du
         t_guess = state.temperature
         if np.max(np.abs(du) / np.abs(trial.u)) < SELF_HEATING_TOLERANCE:

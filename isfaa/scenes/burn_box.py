@@ -69,8 +69,9 @@ class BurnBox(Scene):
     name = "burn_box"
     description = "uniform periodic box of C/O matter at rest running away by carbon burning, against the one-zone burn"
     physics_terms = ("continuity", "pressure", "viscosity", "burning")
-    implicit_advice = ("the burning's max_dlnT bounds every step, so K matters only while the burning is slow; "
-                       "implicit and explicit take the same burn per particle")
+    implicit_advice = ("implicit K = 1000: 2.4-72x faster than explicit (128 particles, 7e8-8e8 K), t_runaway "
+                       "within 0.3 % of the one-zone burn (explicit within 1e-4); the burning's max_dlnT sets most "
+                       "steps")
     params = {
         "nx": Param(8, int, "particles", "lattice cells per side", minimum=2),
         "lattice": Param("bcc", str, "", "particle lattice: body-centred cubic (2 nx^3 particles) or simple "

@@ -20,28 +20,11 @@ particles), so the star adjusts on a dynamical time, 1/sqrt(G rho_mean) = 0.40 s
 default: the core expands and rho_c oscillates about a slightly lower value
 (``rho_c_min_over_initial``).  The envelope's reset to the isotherm undoes the viscous
 heating of the relaxation's adiabatic probes.
-Resolution: SPH cannot hold a near-Chandrasekhar core at low n.  The 500- and
-1000-particle lattice stars at the default rho_c do not relax (measured at n = 1000, cubic
-spline: rho_c falls from 2.4e9 to 1.2e8 g/cc over 22 t_dyn of damped relaxation, the
-probes never below 1.6e-4 |E_grav|, then the surface comes apart; Wendland C2 alike: a
-RelaxationError, exit 1, nothing cached); small runs take
-``relax=false``, the lattice star with the 1D model's m(r) and its SPH density (rho_c
-0.85 x the model's at n = 500, 0.91 at n = 1000), which is far from SPH equilibrium: at
-n = 1000 with an 8e8 K core its E_kin reached 2.5e-3 |E_grav| in 0.05 s and shock-heated
-an envelope particle (r = 0.48 R, 2e8 g/cc) to the stop temperature at t = 0.053 s, long
-before any burning (one-zone 0.67 s): fine for tests of the machinery, not for ignition.
-``rho_c_over_model`` says how far a star is from its 1D model.
-Measured ignition (n = 1000, cubic spline, relax_tol 1e-4, core 8e8 K; that star relaxed
-in 2 probes only with the damping time raised from 0.3 to 1.0 t_dyn, stored in a private
-cache, which the scene then read): rho_c_over_model 0.194 (5.06e8 g/cc), core pressure
-excess 1.9 %, peak E_kin 1.6e-4 |E_grav|, t_runaway 16.01 s explicit (4216 steps,
-203 s wall) and 17.92 s implicit K = 100 (2319 steps, 57 rejected, mean dt 2.0
-dt_Courant, 268 s wall), against 46.1 s one-zone at (5.06e8 g/cc, 8e8 K): the hottest
-particle (near the centre, at rho_c) is heated by the flow (compression, artificial
-viscosity: T_max 8.17e8 K at 1 s on a particle at 0.8 rho_c) as well as by burning,
-and the central mean T falls (8e8 -> 6.8e8 K explicit) as cold matter mixes in.  With a
-9e8 K core the burning leads: 3.113 s explicit (819 steps, 48 s wall), 3.003 s implicit
-K = 100 (733 steps, 22 rejected, mean dt 1.08 dt_Courant, 194 s wall), one-zone 2.834 s.
+Resolution: the 500- and 1000-particle lattice stars at the default rho_c do not relax
+with the white_dwarf scene's damping (a RelaxationError, exit 1, nothing cached); small
+runs take ``relax=false`` (the lattice star, far from SPH equilibrium: fine for tests of
+the machinery, not for ignition).  ``rho_c_over_model`` says how far a star's centre is
+from its 1D model (docs/measurements.md, "Carbon burning").
 Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
 particle burns in place; the run stops when the hottest particle reaches
 ``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
@@ -117,8 +100,9 @@ class WDIgnition(WhiteDwarf):
     name = "wd_ignition"
     description = "near-Chandrasekhar C/O white dwarf with a hot core running away by carbon burning (CGS)"
     physics_terms = ("continuity", "pressure", "viscosity", "gravity", "burning")
-    implicit_advice = ("the burning's max_dlnT bounds every step once the core burns fast, so K matters only "
-                       "while the runaway is slow")
+    implicit_advice = ("not yet: implicit K = 100 measured 1.3x (8e8 K core) to 4x (9e8 K) slower than explicit "
+                       "at n = 1000, its steps held at 1-2 dt_Courant with rejections (issue: steps beyond the "
+                       "dynamical time)")
     params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
               "t_end": Param(20.0, float, "s", "end time, if the runaway has not stopped the run before "
                              "(one-zone runaway at the defaults: 8.1 s)", positive=True),

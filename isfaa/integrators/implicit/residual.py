@@ -51,8 +51,10 @@ class StepResidual:
         self.drift0 = p0.pos + form.known_x
         self.gravity_plan = integ.physics.freeze_gravity(p0, integ.timers)  # smooth in the positions
         self.dt, self.burning = dt, integ.physics.burning
-        self.burn_start = (None if self.burning is None else   # the burn's known parts from the step's start
-                           self.burning.start(p0.xmass, p0.rho, state.eos_state.temperature, dt))
+        self.burn_start = None  # the burn's known parts from the step's start
+        if self.burning is not None:
+            with integ.timers.section("burning"):
+                self.burn_start = self.burning.start(p0.xmass, p0.rho, state.eos_state.temperature, dt)
         self.y = self.q = self.rates = self.ctx = self.f = self.burn = None
         self._memo: list[tuple] = []  # (y, q, rates, ctx, f, burn) of the last evaluations, newest last
 
@@ -70,7 +72,8 @@ class StepResidual:
         f = y - self.explicit_part - self.a * self.energy.rates(pack_rates(rates), q.rho)
         burn = None
         if self.burning is not None:
-            burn = self._burn(q, ctx)
+            with integ.timers.section("burning"):
+                burn = self._burn(q, ctx)
             f[:, q.dim] -= burn.source  # the step's nuclear heat less neutrino losses (erg/g)
         self._memo.append((y.copy(), q, rates, ctx, f.ravel(), burn))
         del self._memo[:-self.MEMO]
@@ -96,7 +99,8 @@ class StepResidual:
         jac.zero()
         self.integ.physics.add_jacobian(self.ctx, jac, self.a, self.integ.timers)
         if self.burn is not None:
-            self._add_burn_jacobian(jac)
+            with self.integ.timers.section("burning"):
+                self._add_burn_jacobian(jac)
         self.energy.transform_jacobian(jac, self.q.rho, self.rates.drho)
 
     def _add_burn_jacobian(self, jac: BlockJacobian) -> None:
