@@ -19,7 +19,7 @@ SCENE = get_scene("burn_box")
 
 
 def _setup(**overrides):
-    values = resolve(SCENE.params, [{"nx": 2, **overrides}])
+    values = resolve(SCENE.params, [{"nx": 4, **overrides}])
     SCENE.validate(values)
     return SCENE.build(values), values
 
@@ -93,13 +93,13 @@ def test_bad_input_is_refused_with_exit_2_and_nothing_written(tmp_path, capsys, 
 
 def test_snapshots_carry_the_mass_fractions_and_their_species(tmp_path):
     out = tmp_path / "run"
-    assert main(["run", "burn_box", "--set", "nx=2", "--set", "t_end=1e-3", "--set", "snap_dt=1e-3", "--out", str(out),
+    assert main(["run", "burn_box", "--set", "nx=4", "--set", "t_end=1e-3", "--set", "snap_dt=1e-3", "--out", str(out),
                  "--quiet"]) == 0
     with h5py.File(out / "snapshots" / "snap_0000.hdf5") as f:
         x = f["PartType0/MassFractions"][()]
         species = [s.decode() for s in f["PartType0/MassFractions"].attrs["Species"]]
         assert [s.decode() for s in f["Header"].attrs["MassFractionSpecies"]] == species
     assert species == ["p", "he4", "c12", "o16", "ne20", "na23", "mg24"]
-    assert x.shape == (16, 7)
+    assert x.shape == (128, 7)
     np.testing.assert_allclose(x[:, 2], 0.5)
     np.testing.assert_allclose(x.sum(axis=1), 1.0, rtol=1e-14)

@@ -73,7 +73,9 @@ class BurnBox(Scene):
                        "within 0.3 % of the one-zone burn (explicit within 1e-4); the burning's max_dlnT sets most "
                        "steps")
     params = {
-        "nx": Param(8, int, "particles", "lattice cells per side", minimum=2),
+        # nx >= 4: with bcc's 2 nx^3 particles, 2h = 1.9 eta/1.2 side/nx stays below half the box (the
+        # minimum-image pair search's limit; at nx = 3 implicit Newton failed, its pairs double-counted)
+        "nx": Param(8, int, "particles", "lattice cells per side (at least 4)", minimum=4),
         "lattice": Param("bcc", str, "", "particle lattice: body-centred cubic (2 nx^3 particles) or simple "
                          "cubic (nx^3)", choices=("bcc", "cubic")),
         "rho": Param(2.6e9, float, "g/cm^3", "density", positive=True),

@@ -87,7 +87,9 @@ class StepResidual:
             ctx.eos_state = self.integ.physics.eos_state(q, t_guess=self.t_guess)
         try:
             # Newton's burn starts at the last trial state's (the outer iterates are close)
-            burn = self.burning.step(self.burn_start, q.rho, ctx.eos_state.temperature, derivatives=False)
+            # Newton's burn starts at the last trial state's composition (the outer iterates are close)
+            burn = self.burning.step(self.burn_start, q.rho, ctx.eos_state.temperature, derivatives=False,
+                                     guess=self.burn)
         except FloatingPointError as err:
             raise NumericalInstability(str(err)) from None
         q.xmass = burn.xmass
