@@ -23,8 +23,7 @@ def burning_timestep(physics, state: SimState) -> float:
 
 def commit_burn(burning, x_start: np.ndarray, p: ParticleSet, burn, dt_burn: float) -> dict[str, float]:
     """Give the particles ``p`` (the step's end; ``x_start``: their mass fractions at its
-    start) the burn's composition, their Y_e and abar
-    from it, and return the step's record: energy released ``e_nuc_step`` and lost to
+    start) the burn's composition and their Y_e and abar from it; return the step's record: energy released ``e_nuc_step`` and lost to
     neutrinos ``e_nu_step`` (erg), and the burning's step bound ``dt_burn``."""
     p.xmass = burn.xmass
     p.ye, p.abar, _ = burning.moments(p.xmass)

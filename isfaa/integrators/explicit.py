@@ -5,8 +5,8 @@ Phantom, Price et al. 2018 PASA 35, e031 eqs. 68-71):
   rates a_1, du_1, drho_1 at (r_1, v_0 + dt a_0, u_0 + dt du_0, rho_0 + dt drho_0)
   v_1 = v_{1/2} + dt/2 a_1   (u and rho alike)
 One rate evaluation per step; the end-of-step rates start the next step.  Nuclear burning
-(``integrators/burning.py``) is operator-split: a self-heating backward-Euler burn per
-particle at the predicted end state, before the end rates are evaluated, with dt bounded
+(``integrators/burning.py``) is operator-split: a self-heating burn per particle
+(``physics/burning/burn.py``) at the predicted end state, before the end rates are evaluated, with dt bounded
 by the burning's temperature change.
 """
 from __future__ import annotations

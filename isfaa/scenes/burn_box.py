@@ -1,11 +1,11 @@
 """A uniform periodic box of carbon-oxygen matter at rest, burning: the one-zone check.
 
-A body-centred cubic lattice of 2 ``nx``^3 equal particles (the simple cubic lattice is
-unstable in SPH: its transverse zig-zag mode at the grid's Nyquist wavenumber grew from
-round-off by e every ~2e-3 s at the defaults, with either kernel, eta 1.0-1.5 and
-grad-h on or off; the bcc lattice's kinetic energy stayed at round-off) at density ``rho``, temperature
-``temperature`` and mass fractions ``composition``, with the full hydrodynamics on
-(continuity, pressure, viscosity) and nuclear burning with screening and thermal neutrino
+A body-centred cubic lattice of 2 ``nx``^3 equal particles at density ``rho``,
+temperature ``temperature`` and mass fractions ``composition`` (the simple cubic lattice
+is unstable in SPH: its transverse zig-zag mode at the grid's Nyquist wavenumber grew
+from round-off by e every ~2e-3 s at the defaults, with either kernel, eta 1.0-1.5 and
+grad-h on or off; the bcc lattice's kinetic energy stayed at round-off), with the full
+hydrodynamics on (continuity, pressure, viscosity) and nuclear burning with screening and thermal neutrino
 losses (``physics/burning``).  Nothing should move: every particle must follow the
 isochoric one-zone runaway, which ``solutions.onezone`` integrates independently with
 pynucastro's rates, screening and neutrino losses.  The run stops when the hottest

@@ -86,7 +86,6 @@ class StepResidual:
         if ctx.eos_state is None:
             ctx.eos_state = self.integ.physics.eos_state(q, t_guess=self.t_guess)
         try:
-            # Newton's burn starts at the last trial state's (the outer iterates are close)
             # Newton's burn starts at the last trial state's composition (the outer iterates are close)
             burn = self.burning.step(self.burn_start, q.rho, ctx.eos_state.temperature, derivatives=False,
                                      guess=self.burn)
