@@ -304,7 +304,7 @@ def test_kill_and_resume_mini_campaign(tmp_path):
             assert row[key] == value, key  # bit for bit
         for key in runs[row["run"]].swept:
             assert row[key] == rec.parameters[key]
-    for name in ("front", "stability", "energy"):
+    for name in ("front", "stability", "energy", "histories"):
         assert (results / "plots" / f"{name}.png").stat().st_size > 1000
     # verdict.md from the same rows; here no implicit run has an explicit reference (the
     # explicit run alone sets courant), so it counts none

@@ -11,9 +11,12 @@ from isfaa.cli.main import main
 from isfaa.params import resolve
 from isfaa.physics.eos.stellar import StellarEOS, composition_from_spec
 from isfaa.scenes import get_scene
-from isfaa.scenes.wd_ignition import MODEL_RHO_C_RANGE
-from isfaa.stars.hydrostatic import model_of_mass
-from isfaa.units import AMU, K_BOLTZMANN, M_SUN
+from isfaa.particles.particle_set import ParticleSet
+from isfaa.scenes import wd_ignition as wi
+from isfaa.scenes.wd_ignition import MODEL_RHO_C_RANGE, scaled_model
+from isfaa.scenes.white_dwarf import MODEL_DENSITY_RANGE, make_star_eos, star_spec
+from isfaa.stars.hydrostatic import integrate_structure, model_of_mass, tabulated_law
+from isfaa.units import AMU, G_NEWTON, K_BOLTZMANN, M_SUN
 
 SCENE = get_scene("wd_ignition")
 # the small unrelaxed star of the fast tests: near-Chandrasekhar stars of <= 1000 particles
@@ -159,20 +162,84 @@ def test_the_hot_core_runs_away_where_the_densest_hot_particle_is(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_core_is_heated_after_the_relaxation_and_the_cold_star_is_cached():
-    # a 1.15 Msun star (rho_c 1e8): 500 particles relax in 3 probes (~1 min); the
-    # near-Chandrasekhar default does not relax at this size (module docstring)
+def test_the_hot_core_is_relaxed_with_the_star_and_the_star_is_cached():
+    # a 1.15 Msun star (rho_c 1e8): 500 particles relax in 3 probes (~1 min); the star of the
+    # 1D model's mass (rho_c_match off: one relaxation)
     sets = {"n": 500, "relax": True, "rho_c": 1e8, "kernel": "cubic_spline", "relax_tol": 1e-4,
-            "core_temperature": 8e8}
+            "core_temperature": 8e8, "rho_c_match": False}
     setup, values = _build(**sets)
     assert setup.data["relax"]["relaxed"] == 1.0 and setup.data["relax"]["from_cache"] == 0.0
     temp = setup.physics.eos_state(setup.particles).temperature
     core = setup.data["core"]
     envelope = np.setdiff1d(np.arange(setup.particles.n), core)
-    # the relaxation left its own (adiabatic) u; the core and envelope are set after it
+    # every particle is set to its temperature at its relaxed density after the relaxation
     np.testing.assert_allclose(temp[core], 8e8, rtol=1e-6)
     np.testing.assert_allclose(temp[envelope], 1e7, rtol=1e-6)
+    # the cached relaxed star itself: its core stayed hot through the relaxation's adiabatic
+    # rounds.  Each particle keeps its entropy there, so its T follows its own density
+    # changes since the last isothermal reset (measured at this size: median 7.89e8, the
+    # coolest 6.2e8 K); the envelope stays cold
+    star = SCENE.star_values(values)
+    relaxed, info = SCENE.initial_particles(star, star_spec(star), None, None, wi.hot_core_key(star))
+    assert info["from_cache"] == 1.0
+    hot = relaxed.ids < wi.core_count(values["core_mass"] * M_SUN, relaxed.mass[0])
+    t_relaxed = star_spec(star).eos.state(relaxed.rho, relaxed.u).temperature
+    assert np.median(t_relaxed[hot]) == pytest.approx(8e8, rel=0.03)
+    assert t_relaxed[hot].min() > 0.7 * 8e8 and t_relaxed[~hot].max() < 0.1 * 8e8
     again, _ = _build(**sets)
     assert again.data["relax"]["from_cache"] == 1.0
     np.testing.assert_array_equal(again.particles.pos, setup.particles.pos)
     np.testing.assert_array_equal(again.particles.u, setup.particles.u)
+
+
+def test_the_scaled_model_is_the_hydrostatic_star_of_the_weaker_gravity():
+    """scaled_model(model, eps) must be the structure integrated from the same rho_c with
+    G (1 - eps): the homology r -> a r, m -> a^3 m, a = (1 - eps)^(-1/2)."""
+    eos = make_star_eos("stellar", "C12:0.5,O16:0.5", coulomb=True)
+    law = tabulated_law(lambda rho: eos.isothermal_pressure(rho, 1e7), *MODEL_DENSITY_RANGE)
+    eps = 0.02
+    scaled = scaled_model(integrate_structure(law, 2.6e9), eps)
+    weak = integrate_structure(law, 2.6e9, g_const=G_NEWTON * (1.0 - eps))
+    # both integrations run at rtol 1e-10; the surface event's location is found to ~1e-9
+    assert scaled.mass == pytest.approx(weak.mass, rel=1e-7)
+    assert scaled.radius == pytest.approx(weak.radius, rel=1e-6)
+    half = 0.5 * weak.mass
+    assert scaled.radius_of_mass(half) == pytest.approx(weak.radius_of_mass(half), rel=1e-6)
+
+
+def test_the_matched_star_finds_the_deficit_of_a_star_that_behaves_as_weaker_gravity(monkeypatch):
+    """A stand-in relaxation whose star stands where the 1D model of G (1 - 0.03) stands (as
+    an SPH star does, with its own eps): from the first guess, one correction finds eps to
+    within the 2 % match of rho_c, and the second relaxation is the matched one."""
+    values = resolve(SCENE.params, [{"n": 2000}])
+    star = SCENE.star_values(values)
+    spec = star_spec(star)
+    eps_true = 0.03
+    calls = []
+
+    def relaxed(self, star_eps, lattice, hydro, domain, lattice_key=None):
+        calls.append(lattice_key["lattice_gravity_deficit"])
+        # the 1D mass whose model the star stands at: M_lattice (1 - eps_true)^(3/2)
+        m_eff = star_eps["mass"] * M_SUN * (1.0 - eps_true) ** 1.5
+        law = tabulated_law(lambda rho: lattice.eos.isothermal_pressure(rho, 1e7), *MODEL_DENSITY_RANGE)
+        rho_c = model_of_mass(law, m_eff).rho_c
+        pos = np.zeros((20, 3)); pos[:, 0] = np.arange(20.0)
+        return ParticleSet(pos, np.zeros_like(pos), np.ones(20), np.ones(20), np.full(20, rho_c),
+                           np.ones(20)), {"relaxed": 1.0}
+
+    monkeypatch.setattr(wi.WDIgnition, "initial_particles", relaxed)
+    p, info, match = SCENE.matched_star(star, spec, None, None, None)
+    assert calls[0] == pytest.approx(wi.deficit_guess(2000))
+    assert match["match_attempts"] == len(calls) == 2
+    # a star of exactly weaker gravity is matched in one correction, to the 1D solves' accuracy
+    assert match["gravity_deficit"] == pytest.approx(eps_true, rel=1e-4)
+    assert abs(np.log(p.rho[0] / spec.model.rho_c)) < 1e-3
+
+
+def test_the_next_deficit_is_the_secant_once_two_tries_bracket_the_target():
+    # no bracket: the fixed point 1 - (1 - eps)(M_eff / M)^(2/3)
+    assert wi.next_deficit([(0.02, -0.1)], 0.99) == pytest.approx(1.0 - 0.98 * 0.99 ** (2.0 / 3.0), rel=1e-14)
+    # the measured n = 2000 sequence: 0.025 -> +0.454, 0.01935 -> -0.1096, 0.02094 -> +0.0401;
+    # the secant of the closest pair (0.01935, 0.02094) has its root at 0.020514
+    tried = [(0.025, 0.454), (0.01935, -0.1096), (0.02094, 0.0401)]
+    assert wi.next_deficit(tried, 1.0) == pytest.approx(0.02094 - 0.0401 * (0.02094 - 0.01935) / (0.0401 + 0.1096))

@@ -4,7 +4,7 @@
   python -m isfaa.campaign warm CAMPAIGN.yaml --scene S  compile the scene's kernels first (warm.py)
   python -m isfaa.campaign collect CAMPAIGN.yaml --results DIR --out summary.csv  (+ verdict.md)
   python -m isfaa.campaign plots CAMPAIGN.yaml --results DIR --summary summary.csv
-         --front F.png --stability S.png --energy E.png
+         --front F.png --stability S.png --energy E.png --histories H.png
 """
 from __future__ import annotations
 
@@ -33,7 +33,7 @@ def main(argv: list[str] | None = None) -> int:
     col.add_argument("--out", required=True)
     pl = sub.add_parser("plots")
     pl.add_argument("campaign")
-    for opt in ("--results", "--summary", "--front", "--stability", "--energy"):
+    for opt in ("--results", "--summary", "--front", "--stability", "--energy", "--histories"):
         pl.add_argument(opt, required=True)
     args = ap.parse_args(argv)
     try:
@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{len(rows)} runs -> {args.out}")
     else:
         plot_all(read_csv(Path(args.summary)), Path(args.results), Path(args.front), Path(args.stability),
-                 Path(args.energy))
+                 Path(args.energy), Path(args.histories))
     return 0
 
 

@@ -9,6 +9,10 @@
 ``stability``  run status over K x theta (Mdot x K when the group sweeps ``mdot``), the
                achieved mean dt/dt_Courant written in each cell
 ``energy``     relative total-energy drift against time, every run of every group
+``histories``  each group's headline series (the first of HISTORY_KEYS its runs record:
+               central temperature, hottest particle, central density) against time, every
+               run; and, where runs record a runaway, t_runaway against the swept starting
+               temperature beside the one-zone reference (t_runaway_onezone)
 """
 from __future__ import annotations
 
@@ -18,6 +22,9 @@ from typing import Any
 
 from ..run.runfile import read_run
 from .verdict import EQUAL_ERROR, error_key, verdicts
+
+HISTORY_KEYS = ("T_c", "T_max", "rho_c")  # the headline series, in order of preference
+RUNAWAY_TEMPERATURES = ("core_temperature", "temperature")  # x of the runaway panel
 
 STATUS_COLOURS = {"finished": "tab:green", "unconverged": "tab:orange", "unstable": "tab:red",
                   "failed": "tab:purple", "running": "tab:gray"}
@@ -131,9 +138,7 @@ def plot_energy(rows: list[dict[str, Any]], results: Path, out: Path) -> None:
         for r in grows:
             s = read_run(Path(results) / r["run"]).arrays()
             e = s["e_tot"]
-            label = r["integrator"] + ("" if r["integrator"] == "explicit" else
-                                       f" K={r.get('courant_multiple') or 1:g} th={r['theta']}")
-            ax.plot(s["t"], (e - e[0]) / abs(e[0]), lw=1, label=label,
+            ax.plot(s["t"], (e - e[0]) / abs(e[0]), lw=1, label=_run_label(r),
                     ls="-" if r["status"] == "finished" else ":")
         ax.set(xlabel="t", ylabel="(E - E0) / |E0|", title=group)
         ax.legend(fontsize=6, ncol=2)
@@ -142,7 +147,71 @@ def plot_energy(rows: list[dict[str, Any]], results: Path, out: Path) -> None:
     plt.close(fig)
 
 
-def plot_all(rows: list[dict[str, Any]], results: Path, front: Path, stability: Path, energy: Path) -> None:
+def _run_label(r: dict[str, Any]) -> str:
+    return r["integrator"] + ("" if r["integrator"] == "explicit" else
+                              f" K={r.get('courant_multiple') or 1:g} th={r['theta']}")
+
+
+def _swept_label(r: dict[str, Any], skip: tuple[str, ...] = ()) -> str:
+    """The run's swept parameters other than the integrator's and ``skip``, from its path
+    ('scene~burn_box/group~hot/integrator~explicit/rho~2000000000' -> 'rho=2e+09')."""
+    parts = [c.split("~", 1) for c in r["run"].split("/") if "~" in c]
+    own = ("scene", "group", "integrator", "courant_multiple", "theta", *skip)
+    return " ".join(f"{k}={_short(v)}" for k, v in parts if k not in own)
+
+
+def _short(v: str) -> str:
+    try:
+        return f"{float(v):.3g}"
+    except ValueError:
+        return v
+
+
+def plot_histories(rows: list[dict[str, Any]], results: Path, out: Path) -> None:
+    plt = _pyplot()
+    groups = _by(rows, "group")
+    runaway = [r for r in rows if r.get("t_runaway_onezone") is not None
+               and any(r.get(k) is not None for k in RUNAWAY_TEMPERATURES)]
+    fig, axes = _panels(plt, len(groups) + (1 if runaway else 0))
+    for ax, (group, grows) in zip(axes, groups.items()):
+        key = None
+        for r in grows:
+            s = read_run(Path(results) / r["run"]).arrays()
+            key = key or next((k for k in HISTORY_KEYS if k in s), None)
+            if key is None or key not in s:
+                continue
+            ax.plot(s["t"], s[key], lw=1, label=f"{_run_label(r)} {_swept_label(r)}".strip(),
+                    ls="-" if r["status"] == "finished" else ":")
+        ax.set(xlabel="t", ylabel=key or "(no headline series)", title=group,
+               yscale="log" if key and key.startswith("T") else "linear")
+        if key:
+            ax.legend(fontsize=6, ncol=2)
+    if runaway:
+        _runaway_panel(axes[len(groups)], runaway)
+    fig.tight_layout()
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+
+
+def _runaway_panel(ax, rows: list[dict[str, Any]]) -> None:
+    """t_runaway against the starting temperature, one marker series per integrator and K,
+    the one-zone reference (each run's own, at its starting density) as black crosses."""
+    tkey = next(k for k in RUNAWAY_TEMPERATURES if any(r.get(k) is not None for r in rows))
+    series = _by([dict(r, curve=f"{r['group']}: {_run_label(r)} {_swept_label(r, (tkey,))}".strip())
+                  for r in rows], "curve")
+    for label, srows in sorted(series.items()):
+        pts = sorted((r[tkey], r["t_runaway"]) for r in srows if r.get("t_runaway") is not None)
+        if pts:
+            ax.plot(*zip(*pts), "o-", ms=5, lw=0.8, label=label)
+    ref = sorted((r[tkey], r["t_runaway_onezone"]) for r in rows)
+    ax.plot(*zip(*ref), "kx", ms=9, mew=1.5, label="one-zone (pynucastro)")
+    ax.set(xlabel=f"{tkey} [K]", ylabel="t_runaway [s]", yscale="log", title="runaway time")
+    ax.legend(fontsize=6)
+
+
+def plot_all(rows: list[dict[str, Any]], results: Path, front: Path, stability: Path, energy: Path,
+             histories: Path) -> None:
     plot_front(rows, front)
     plot_stability(rows, stability)
     plot_energy(rows, results, energy)
+    plot_histories(rows, results, histories)

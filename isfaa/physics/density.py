@@ -35,6 +35,9 @@ def smoothing_length(mass: np.ndarray, rho: np.ndarray, eta: float, dim: int) ->
     return eta * (mass / rho) ** (1.0 / dim)
 
 
+DAMPED_AFTER = 20  # consistent_density: rounds of the plain fixed point before every update is damped
+
+
 def consistent_density(pos, mass, h0, kernel: Kernel, eta: float, periods, lo,
                        tol: float = 1e-8, max_iter: int = 100):
     """Iterate rho = sum m W(h), h = eta (m/rho)^(1/d) to a fixed point; return (rho, h).
@@ -44,14 +47,17 @@ def consistent_density(pos, mass, h0, kernel: Kernel, eta: float, periods, lo,
     h = np.array(h0, dtype=np.float64)
     skin = 0.3
     nl = build_neighbour_list(pos, h, periods, lo, skin=skin)
-    for _ in range(max_iter):
+    for it in range(max_iter):
         if not nl.still_valid(pos, h, periods):
             nl = build_neighbour_list(pos, h, periods, lo, skin=skin)
         rho = summation_density(pos, mass, h, nl.offsets, nl.indices, periods, kernel.kind, kernel.sigma)
         h_new = smoothing_length(mass, rho, eta, kernel.dim)
         change = np.max(np.abs(h_new / h - 1.0))
-        # damped update: the plain fixed point oscillates where density gradients are steep
-        h = 0.5 * (h + h_new) if change > 0.05 else h_new
+        # damped update: the plain fixed point oscillates where density gradients are steep,
+        # and at a star's sparse surface it can settle into a 2-cycle (the 16000-particle
+        # lattice star stalled at a change of 1.7e-7): after DAMPED_AFTER rounds every update
+        # is damped, which takes a 2-cycle's slope of -1 to 0
+        h = 0.5 * (h + h_new) if change > 0.05 or it >= DAMPED_AFTER else h_new
         if change < tol:
             return rho, h_new
     raise RuntimeError(f"smoothing lengths did not converge (last relative change {change:.2e})")

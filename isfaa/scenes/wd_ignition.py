@@ -3,28 +3,28 @@
 The star: the isothermal 1D model (``temperature``, ``composition``, stellar EOS with the
 Coulomb term) of central density ``rho_c``; its mass M is that of the hydrostatic
 structure integrated outward from rho_c (``stars.hydrostatic``), and the white_dwarf
-scene's ``star_spec`` (its root find of rho_c on M) then rebuilds and caches the model,
-so the 1D model, the lattice star and its relaxation are the white_dwarf scene's of mass
-M with coulomb on (the same cache entries).  Default: rho_c = 2.6e9 g/cc -> M = 1.3694
-Msun, R = 1904 km.  The 1D models reach rho_c in MODEL_RHO_C_RANGE (the bracket of
+scene's ``star_spec`` (its root find of rho_c on M) then rebuilds and caches the model.
+Default: rho_c = 2.6e9 g/cc -> M = 1.3694 Msun, R = 1904 km.  The 1D models reach rho_c in MODEL_RHO_C_RANGE (the bracket of
 ``model_of_mass``).
-The hot core (the issue's "your choice, documented"): the cold star is relaxed (and
-cached) as the white_dwarf scene relaxes it, then the particles of enclosed mass <=
-``core_mass`` (sorted by radius from the centre of mass) get u(rho, core_temperature) at
-their own density, and every other particle u(rho, temperature), with the stellar EOS.
-Heating after the relaxation keeps the core's entropy exactly as given (the relaxation's
-first phase resets u to the isotherm at every step); the price is that the core's extra thermal pressure is not in
-equilibrium: at rho = 2.6e9 g/cc P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (8e8 K:
-1.03 %, 9e8 K: 1.16 %; summary ``core_pressure_excess``, at the star's own central
-particles), so the star adjusts on a dynamical time, 1/sqrt(G rho_mean) = 0.40 s at the
-default: the core expands and rho_c oscillates about a slightly lower value
-(``rho_c_min_over_initial``).  The envelope's reset to the isotherm undoes the viscous
-heating of the relaxation's adiabatic probes.
-Resolution: the 500- and 1000-particle lattice stars at the default rho_c do not relax
-with the white_dwarf scene's damping (a RelaxationError, exit 1, nothing cached); small
-runs take ``relax=false`` (the lattice star, far from SPH equilibrium: fine for tests of
-the machinery, not for ignition).  ``rho_c_over_model`` says how far a star's centre is
-from its 1D model (docs/measurements.md, "Carbon burning").
+The hot core is relaxed with the star: the lattice numbers its particles outward, and the
+relaxation's isothermal phase resets the innermost ones (enclosed mass <= ``core_mass``) to
+u(rho, core_temperature) and the rest to u(rho, temperature) at every step
+(``relax_energy``); its adiabatic probes then keep each particle's entropy.  After the
+relaxation every particle is set once more to its temperature at its relaxed density,
+which undoes the probes' small viscous heating.  The core's extra thermal pressure is
+then in equilibrium: at 2.6e9 g/cc, P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (summary
+``core_pressure_excess``).  A core heated after a cold relaxation instead would expand on
+the dynamical time, and near M_Ch it expands a lot: at n = 2000 and 7e8 K, rho_c fell from
+2.59e9 to 2.26e9 and T_c from 7e8 to 6.58e8 K in 3 s (docs/measurements.md).
+The matched star (``rho_c_match``, the default): a relaxed SPH star of n particles stands
+where the 1D model of gravity G (1 - eps) stands, eps ~ 1-3 % at n = 1e3-1e4 (SPH's
+discretisation error), and near M_Ch d ln rho_c / d ln G = 40, so the star of the 1D
+model's mass relaxes to 0.2-0.8 of its rho_c; the hot core's pressure lowers it further.  The scene therefore lays its lattice on the 1D model scaled to
+G (1 - eps) (the same rho(r), a mass (1 - eps)^(-3/2) above the model's) and relaxes it with
+the true G, correcting eps until the relaxed hot star's centre is within 2 % of rho_c
+(``WDIgnition.matched_star``; eps then also holds the hot core's share; summary ``gravity_deficit``, ``mass`` beside ``model_mass``,
+``rho_c_over_model``).  Small tests take ``relax=false`` (the lattice star, far from SPH
+equilibrium: fine for the machinery, not for ignition).
 Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
 particle burns in place; the run stops when the hottest particle reaches
 ``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
@@ -46,7 +46,8 @@ from ..io.gadget import SnapshotUnits
 from ..params import Param, ParameterError
 from ..particles.particle_set import Domain
 from ..physics.eos.base import EOSRangeError
-from ..stars.hydrostatic import integrate_structure, tabulated_law
+from ..stars.hydrostatic import StarModel, integrate_structure, tabulated_law
+from ..stars.relax import RelaxationError
 from ..units import G_NEWTON, M_SUN
 from .base import SceneSetup, make_physics
 from .burn_box import (BURNING_PARAMS, NETWORK_TO_EOS, energy_bookkeeping, make_burning, parse_composition,
@@ -55,6 +56,11 @@ from .white_dwarf import (MODEL_DENSITY_RANGE, WHITE_DWARF_PARAMS, WhiteDwarf, c
                           make_star_eos, star_spec)
 
 MODEL_RHO_C_RANGE = (1e5, 1e11)  # g/cc: model_of_mass's bracket in rho_c (stars/hydrostatic.py)
+MATCH_TOLERANCE = 0.02  # the matched star's relaxed rho_c within this (in ln) of the 1D model's
+MATCH_ATTEMPTS = 4      # relaxations tried before the matched star is an error
+# deficit_guess: eps = 0.0205 (2000 / n)^0.5 (the default star matched at n = 2000, the
+# exponent of the 1.2 Msun star's eps from n = 2000 to 8000: docs/measurements.md)
+DEFICIT_AT_2000, DEFICIT_EXPONENT = 0.0205, 0.5
 ONEZONE_TIME_FACTOR = 10.0  # the one-zone reference integrates up to this x t_end (nan if no runaway)
 
 # the white dwarf's star-building, gravity, viscosity and solver defaults; the mass follows
@@ -75,6 +81,13 @@ IGNITION_PARAMS = {
     "composition": Param("C12:0.5,O16:0.5", str, "", "mass fractions of the network's nuclides (p, he4, c12, "
                          "o16, ne20, na23, mg24), e.g. 'C12:0.5,O16:0.5'"),
     "n": Param(10000, int, "particles", "number of SPH particles", minimum=100),
+    "rho_c_match": Param(True, bool, "", "build the particle star whose relaxed centre has rho_c (its mass a "
+                         "little above the 1D model's: SPH's force error at finite n, which near M_Ch lowers "
+                         "the relaxed rho_c of the 1D mass to 0.2-0.8 of the model's), else the star of the 1D "
+                         "model's mass"),
+    "gravity_deficit": Param(None, float, "", "SPH's effective gravity deficit eps of the matched star (its "
+                             "lattice is the 1D model at G (1 - eps)); none = found by relaxing and correcting "
+                             "until the centre is within 2 % of rho_c", minimum=0.0, maximum=0.2, optional=True),
 }
 
 
@@ -121,6 +134,53 @@ class WDIgnition(WhiteDwarf):
         mass = model_mass(comp, values["temperature"], values["rho_c"], values["coulomb"])
         return {**values, "mass": mass / M_SUN, "eos": "stellar", "composition": comp, "pulse_velocity": 0.0}
 
+    def matched_star(self, star: dict, spec, hydro, domain, deficit: float | None) -> tuple:
+        """The relaxed cold star whose centre has the 1D model's rho_c, its relaxation's info
+        and the match's (eps, relaxations).
+
+        A relaxed SPH star of n particles stands where the 1D model of gravity G (1 - eps)
+        stands (eps ~ 1-3 %: the O(h^2) error of SPH's pressure gradient and softened
+        gravity, docs/scenes/white_dwarfs.md), and near M_Ch a small eps moves rho_c a lot
+        (d ln rho_c / d ln G = 40 at 2.6e9 g/cc).  So the lattice is laid on the 1D model
+        scaled to G (1 - eps) (``scaled_model``: same rho(r) shape, mass x (1 - eps)^(-3/2))
+        and relaxed with the true G.  With ``deficit`` None, eps starts at
+        ``deficit_guess(n)`` and is corrected after each relaxation from the 1D mass M_eff
+        whose model has the relaxed centre's density: 1 - eps' = (1 - eps)(M_eff / M)^(2/3)
+        (exact if eps did not change with the mass), or, once two relaxations bracket rho_c,
+        by the secant of ln(rho_c / target) on eps between them; until the centre is within
+        MATCH_TOLERANCE of rho_c (each relaxation is cached).
+        """
+        target = spec.model.rho_c
+        tried: list[tuple[float, float]] = []  # (eps, ln(relaxed rho_c / target))
+        if deficit is None:  # the lattice star (relax off) is matched by construction: eps = 0
+            deficit = None if star["relax"] else 0.0
+        eps = deficit_guess(star["n"]) if deficit is None else deficit
+        for attempt in range(1, MATCH_ATTEMPTS + 1):
+            lattice = replace(spec, model=scaled_model(spec.model, eps))
+            star_eps = {**star, "mass": lattice.model.mass / M_SUN}
+            p, info = self.initial_particles(star_eps, lattice, hydro, domain,
+                                             {"lattice_gravity_deficit": eps, "lattice_rho_c": target,
+                                              **hot_core_key(star)})
+            rho_c = float(np.mean(p.rho[central_mask(p)]))
+            if deficit is not None or abs(np.log(rho_c / target)) <= MATCH_TOLERANCE:
+                return p, info, {"gravity_deficit": eps, "match_attempts": float(attempt)}
+            tried.append((eps, float(np.log(rho_c / target))))
+            eps = next_deficit(tried, model_mass(star["composition"], star["temperature"], rho_c, star["coulomb"])
+                               / spec.model.mass)
+        raise RelaxationError(f"the matched star's centre did not come within {MATCH_TOLERANCE:.0%} of rho_c = "
+                              f"{target:.4g} g/cc in {MATCH_ATTEMPTS} relaxations (last: {rho_c:.4g}); give "
+                              f"'gravity_deficit' (last: {eps:.4g}) or set rho_c_match = false")
+
+    @staticmethod
+    def relax_energy(values, spec, lattice):
+        """The relaxation's u(p) of its isothermal phase: the hot core's particles (by id: the
+        lattice's are numbered outward) at core_temperature, the rest at temperature."""
+        hot = core_count(values["core_mass"] * M_SUN, lattice.mass[0])
+
+        def energy(p):
+            return spec.eos.energy(p.rho, np.where(p.ids < hot, values["core_temperature"], values["temperature"]))
+        return energy
+
     def validate(self, values) -> None:
         if values["stop_temperature"] <= values["core_temperature"]:
             raise ParameterError(f"parameter 'stop_temperature' = {values['stop_temperature']:g} must exceed "
@@ -142,7 +202,11 @@ class WDIgnition(WhiteDwarf):
         xmass = parse_composition(burning, values["composition"])
         domain = Domain.open(3, spec.model.radius)
         hydro = make_physics(star, 3, domain, WhiteDwarf.physics_terms, spec.eos, G_NEWTON, values["softening"])
-        p, info = self.initial_particles(star, spec, hydro, domain)  # the cold star, relaxed without burning
+        if values["rho_c_match"]:
+            p, info, match = self.matched_star(star, spec, hydro, domain, values["gravity_deficit"])
+        else:  # the star of the 1D model's mass, relaxed with its hot core, without burning
+            (p, info), match = self.initial_particles(star, spec, hydro, domain, hot_core_key(star)), \
+                {"gravity_deficit": 0.0}
         core = hot_core(p, values["core_mass"] * M_SUN)
         temp = np.full(p.n, values["temperature"])
         temp[core] = values["core_temperature"]
@@ -152,7 +216,7 @@ class WDIgnition(WhiteDwarf):
         centre = central_mask(p)
         hot = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["core_temperature"])).pressure
         cold = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["temperature"])).pressure
-        data = {"spec": spec, "relax": info, "xmass0": xmass, "core": core, "mass": star["mass"],
+        data = {"spec": spec, "relax": info, "match": match, "xmass0": xmass, "core": core, "mass": star["mass"],
                 "core_pressure_excess": float(np.mean(hot / cold) - 1.0)}
         return SceneSetup(p, domain, replace(hydro, burning=burning), SnapshotUnits.cgs(), data=data)
 
@@ -187,7 +251,8 @@ class WDIgnition(WhiteDwarf):
             "e_kin_max_over_e_grav": float(np.max(series["e_kin"])) / e_grav0,
             # the hydrodynamics' and gravity's own drift, the burning's energy taken out
             "energy_drift_over_e_grav": float(np.max(np.abs(burned))) / e_grav0,
-            "model_mass": setup.data["mass"], "model_rho_c": spec.model.rho_c, "model_radius": spec.model.radius,
+            "model_mass": setup.data["mass"], "mass": float(np.sum(p.mass)) / M_SUN,
+            **setup.data["match"], "model_rho_c": spec.model.rho_c, "model_radius": spec.model.radius,
             "rho_c_over_model": float(series["rho_c"][0]) / spec.model.rho_c,
             "rho_c_initial": float(series["rho_c"][0]), "rho_c_final": float(series["rho_c"][-1]),
             "rho_c_min_over_initial": float(np.min(series["rho_c"]) / series["rho_c"][0]),
@@ -203,13 +268,48 @@ class WDIgnition(WhiteDwarf):
         return out
 
 
-def hot_core(p, core_mass: float) -> np.ndarray:
-    """Indices of the particles nearest the centre of mass whose enclosed mass (their own
+def scaled_model(model: StarModel, deficit: float) -> StarModel:
+    """The hydrostatic model of gravity G (1 - deficit) with ``model``'s rho(r) and P(r) shape:
+    r -> a r, m -> a^3 m with a = (1 - deficit)^(-1/2) (the homology of dm/dr = 4 pi r^2 rho,
+    dP/dr = -G m rho / r^2 at fixed rho and P)."""
+    a = (1.0 - deficit) ** -0.5
+    return StarModel(model.r * a, model.m * a**3, model.rho, model.pressure)
+
+
+def next_deficit(tried: list[tuple[float, float]], mass_ratio: float) -> float:
+    """The matched star's next eps from the (eps, ln(rho_c / target)) tried so far and the
+    last relaxed star's M_eff / M: the secant between the closest pair of opposite signs,
+    else the fixed point 1 - (1 - eps)(M_eff / M)^(2/3) (see ``WDIgnition.matched_star``)."""
+    eps, g = tried[-1]
+    above = [t for t in tried if t[1] > 0]
+    below = [t for t in tried if t[1] < 0]
+    if above and below:
+        (e1, g1), (e2, g2) = min(above, key=lambda t: t[1]), max(below, key=lambda t: t[1])
+        return e1 - g1 * (e2 - e1) / (g2 - g1)
+    return 1.0 - (1.0 - eps) * mass_ratio ** (2.0 / 3.0)
+
+
+def deficit_guess(n: int) -> float:
+    """First guess of the matched star's gravity deficit at n particles: measured on relaxed
+    stars (docs/measurements.md, "The relaxed star's central density")."""
+    return DEFICIT_AT_2000 * (2000.0 / n) ** DEFICIT_EXPONENT
+
+
+def core_count(core_mass: float, particle_mass: float) -> int:
+    """How many equal-mass particles the hot core holds: those whose enclosed mass (their own
     included) is <= ``core_mass``."""
-    com = np.sum(p.mass[:, None] * p.pos, axis=0) / np.sum(p.mass)
-    order = np.argsort(np.sum((p.pos - com) ** 2, axis=1), kind="stable")
-    enclosed = np.cumsum(p.mass[order])
-    return np.sort(order[enclosed <= core_mass * (1.0 + 1e-12)])
+    return int(np.floor(core_mass / particle_mass * (1.0 + 1e-12)))
+
+
+def hot_core(p, core_mass: float) -> np.ndarray:
+    """Rows of the hot core's particles: the lattice's innermost ``core_count`` by id (the
+    lattice numbers its particles outward, and the relaxation heats these ids)."""
+    return np.flatnonzero(p.ids < core_count(core_mass, p.mass[0]))
+
+
+def hot_core_key(values) -> dict:
+    """What the hot core adds to a relaxed star's cache key."""
+    return {"core_temperature": values["core_temperature"], "core_mass": values["core_mass"]}
 
 
 def onezone_time(setup, values, rho_c: float) -> float:

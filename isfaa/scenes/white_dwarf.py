@@ -222,10 +222,15 @@ class WhiteDwarf(Scene):
         return SceneSetup(particles, domain, physics, SnapshotUnits.cgs(),
                           data={"spec": spec, "relax": info, "pairing": pairing})
 
-    def initial_particles(self, values, spec: StarSpec, physics, domain) -> tuple[ParticleSet, dict]:
+    def initial_particles(self, values, spec: StarSpec, physics, domain,
+                          lattice_key: dict | None = None) -> tuple[ParticleSet, dict]:
+        """The relaxed star (cached), or the lattice star with ``relax`` off.  ``lattice_key``:
+        what else sets the lattice's profile when it is not the 1D model of ``values["mass"]``
+        (added to the cache key)."""
         if not values["relax"]:
             return self.lattice_star(values, spec, physics, domain), {"relaxed": 0.0}
         key = {k: values[k] for k in MODEL_KEYS if k != "coulomb" or values[k]}  # off: the keys before it
+        key.update(lattice_key or {})
         path = cache.model_path(self.name_of_model, key)
         with cache.model_lock(path):  # jobs started together relax a model once; the others load it
             cached = cache.load_model(path)
@@ -236,7 +241,7 @@ class WhiteDwarf(Scene):
     def relaxed_star(self, values, spec: StarSpec, physics, domain, key: dict, path) -> tuple[ParticleSet, dict]:
         """The lattice star relaxed to E_kin < relax_tol |E_grav|, saved to the cache at ``path``."""
         p = self.lattice_star(values, spec, physics, domain)
-        iso = lambda rho: spec.eos.energy(rho, spec.temperature)  # noqa: E731
+        iso = self.relax_energy(values, spec, p)
         opt = RelaxOptions(spec.t_dyn, values["relax_tol"], max_time=values["relax_max_time"],
                            courant=values["courant"], force_factor=values["force_factor"])
         try:
@@ -254,6 +259,11 @@ class WhiteDwarf(Scene):
                 "relax_e_kin_ratio": res.e_kin_ratio, "relax_probes": float(res.probes)}
         cache.save_model(path, res.particles, key, info)
         return res.particles, {**info, "from_cache": 0.0}
+
+    @staticmethod
+    def relax_energy(values, spec: StarSpec, lattice: ParticleSet):
+        """The relaxation's u(p) of its isothermal phase: u(rho, T0) at the 1D model's T0."""
+        return lambda p: spec.eos.energy(p.rho, spec.temperature)
 
     @staticmethod
     def lattice_star(values, spec: StarSpec, physics, domain) -> ParticleSet:
@@ -283,6 +293,9 @@ class WhiteDwarf(Scene):
             "t_dyn": spec.t_dyn, "dynamical_times": t / spec.t_dyn,
             "model_rho_c": model.rho_c, "model_radius": model.radius, "model_e_grav": model.gravitational_energy(),
             "rho_c_initial": float(series["rho_c"][0]), "rho_c_final": float(series["rho_c"][-1]),
+            # the particle star's centre against its 1D model's: SPH's O(h^2) force error, which
+            # the near-Chandrasekhar structure amplifies (docs/scenes/white_dwarfs.md)
+            "rho_c_over_model": float(series["rho_c"][0]) / model.rho_c,
             "rho_c_max_rel_change": float(np.max(np.abs(series["rho_c"] / series["rho_c"][0] - 1.0))),
             "e_kin_max_over_e_grav": float(np.max(series["e_kin"]) / e_grav0),
             # the integrator's drift: the energy that sources (accretion loads) added is taken out

@@ -2,8 +2,10 @@
 
 The explicit KDK integrator of the run advances the star while every step multiplies
 the velocities by exp(-dt / t_damp) (Lucy 1977; Price et al. 2018, PASA 35, e031, sec. 3.2.2):
-  phase 1 (isothermal): u is reset to the EOS value u(rho, T0) after each step, so the
-           star settles at the initial temperature of its 1D model;
+  phase 1 (isothermal): u is reset to the EOS value u(rho, T) after each step, T the
+           temperature each particle is given (``reset_energy``: the 1D model's T0, or a hot
+           core's), so the star settles at that entropy profile (as Phantom's relax-o-matic
+           holds s(m), Lau et al. 2022, MNRAS 512, 5462, appendix C);
   phase 2 (adiabatic): damped rounds of ``round_time`` alternate with undamped probes:
            the star, released from rest, is followed for ``probe_time``; it counts as
            relaxed when the probe's kinetic energy stays below ``tol`` |E_grav|, and the
@@ -61,14 +63,15 @@ class RelaxResult:
 
 
 def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: float,
-               isothermal_energy: Callable[[np.ndarray], np.ndarray], opt: RelaxOptions,
+               reset_energy: Callable[[ParticleSet], np.ndarray], opt: RelaxOptions,
                log: Callable[[str], None] | None = None) -> RelaxResult:
-    """Damp ``particles`` to equilibrium; ``isothermal_energy(rho)`` is u(rho, T0)."""
+    """Damp ``particles`` to equilibrium; ``reset_energy(p)`` is phase 1's u(rho, T) of each
+    particle of ``p`` (rows in any order: a particle is known by ``p.ids``)."""
     integ = ExplicitKDK(physics=physics, domain=domain,
                         control=TimestepControl(courant=opt.courant, force_factor=opt.force_factor), eta=eta,
                         neighbours=NeighbourManager(domain=domain))
     state = SimState(particles)
-    state.particles.u = isothermal_energy(state.particles.rho)
+    state.particles.u = reset_energy(state.particles)
     integ.start(state)
     switch = physics.viscosity_switch
     if switch is not None:
@@ -86,7 +89,7 @@ def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: fl
             if damped:
                 state.particles.vel *= np.exp(-rec.dt / t_damp)
             if isothermal:
-                state.particles.u = isothermal_energy(state.particles.rho)
+                state.particles.u = reset_energy(state.particles)
         return worst
 
     advance(opt.isothermal_time * opt.t_dyn, damped=True, isothermal=True)

@@ -49,7 +49,7 @@ try:
 except CampaignError as err:
     raise WorkflowError(str(err)) from None
 SUMMARY = f"{RESULTS}/summary.csv"
-PLOTS = {name: f"{RESULTS}/plots/{name}.png" for name in ("front", "stability", "energy")}
+PLOTS = {name: f"{RESULTS}/plots/{name}.png" for name in ("front", "stability", "energy", "histories")}
 # every job calls this interpreter (the conda env's with --use-conda) with this source
 # tree first on the path
 PYTHON = "python" if DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method else sys.executable

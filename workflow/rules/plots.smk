@@ -9,6 +9,7 @@ rule plots:
         front=report(PLOTS["front"], caption="../report/front.rst", category="Figures"),
         stability=report(PLOTS["stability"], caption="../report/stability.rst", category="Figures"),
         energy=report(PLOTS["energy"], caption="../report/energy.rst", category="Figures"),
+        histories=report(PLOTS["histories"], caption="../report/histories.rst", category="Figures"),
     log:
         f"{RESULTS}/logs/plots.log",
     conda:
@@ -21,4 +22,5 @@ rule plots:
     shell:
         "MPLBACKEND=Agg PYTHONPATH={params.root:q} {params.python:q} -m isfaa.campaign plots {params.campaign:q}"
         " --results {params.results:q} --summary {input.summary:q} --front {output.front:q}"
-        " --stability {output.stability:q} --energy {output.energy:q} > {log:q} 2>&1"
+        " --stability {output.stability:q} --energy {output.energy:q}"
+        " --histories {output.histories:q} > {log:q} 2>&1"
