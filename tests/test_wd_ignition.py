@@ -69,10 +69,10 @@ def test_hot_core_on_the_star_of_the_given_central_density():
     assert 1.36 < setup.data["mass"] < 1.38  # near-Chandrasekhar: M_Ch(mu_e = 2) 1.456, less Coulomb's 2.5 %
     # the particles carry the re-solved model's mass: the same structure to the ODEs' rtol 1e-10
     np.testing.assert_allclose(p.mass.sum() / M_SUN, setup.data["mass"], rtol=1e-9)
-    # the core: the particles nearest the centre of mass up to core_mass, within one particle
+    # the core: the lattice's innermost particles (it is laid out and numbered outward from
+    # its own centre, the origin) up to core_mass, within one particle
     core = setup.data["core"]
-    com = np.sum(p.mass[:, None] * p.pos, axis=0) / p.mass.sum()
-    r = np.linalg.norm(p.pos - com, axis=1)
+    r = np.linalg.norm(p.pos, axis=1)
     envelope = np.setdiff1d(np.arange(p.n), core)
     assert r[core].max() <= r[envelope].min()
     core_mass = p.mass[core].sum() / M_SUN
@@ -210,7 +210,7 @@ def test_the_scaled_model_is_the_hydrostatic_star_of_the_weaker_gravity():
 def test_the_matched_star_finds_the_deficit_of_a_star_that_behaves_as_weaker_gravity(monkeypatch):
     """A stand-in relaxation whose star stands where the 1D model of G (1 - 0.03) stands (as
     an SPH star does, with its own eps): from the first guess, one correction finds eps to
-    within the 2 % match of rho_c, and the second relaxation is the matched one."""
+    within the 4 % match of rho_c, and the second relaxation is the matched one."""
     values = resolve(SCENE.params, [{"n": 2000}])
     star = SCENE.star_values(values)
     spec = star_spec(star)
@@ -229,7 +229,7 @@ def test_the_matched_star_finds_the_deficit_of_a_star_that_behaves_as_weaker_gra
 
     monkeypatch.setattr(wi.WDIgnition, "initial_particles", relaxed)
     p, info, match = SCENE.matched_star(star, spec, None, None, None)
-    assert calls[0] == pytest.approx(wi.deficit_guess(2000))
+    assert calls[0] == pytest.approx(wi.deficit_guess(2000, wi.core_pressure_excess(spec.eos, spec.model.rho_c, star)))
     assert match["match_attempts"] == len(calls) == 2
     # a star of exactly weaker gravity is matched in one correction, to the 1D solves' accuracy
     assert match["gravity_deficit"] == pytest.approx(eps_true, rel=1e-4)

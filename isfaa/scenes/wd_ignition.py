@@ -21,7 +21,7 @@ where the 1D model of gravity G (1 - eps) stands, eps ~ 1-3 % at n = 1e3-1e4 (SP
 discretisation error), and near M_Ch d ln rho_c / d ln G = 40, so the star of the 1D
 model's mass relaxes to 0.2-0.8 of its rho_c; the hot core's pressure lowers it further.  The scene therefore lays its lattice on the 1D model scaled to
 G (1 - eps) (the same rho(r), a mass (1 - eps)^(-3/2) above the model's) and relaxes it with
-the true G, correcting eps until the relaxed hot star's centre is within 2 % of rho_c
+the true G, correcting eps until the relaxed hot star's centre is within 4 % of rho_c
 (``WDIgnition.matched_star``; eps then also holds the hot core's share; summary ``gravity_deficit``, ``mass`` beside ``model_mass``,
 ``rho_c_over_model``).  Small tests take ``relax=false`` (the lattice star, far from SPH
 equilibrium: fine for the machinery, not for ignition).
@@ -56,11 +56,14 @@ from .white_dwarf import (MODEL_DENSITY_RANGE, WHITE_DWARF_PARAMS, WhiteDwarf, c
                           make_star_eos, star_spec)
 
 MODEL_RHO_C_RANGE = (1e5, 1e11)  # g/cc: model_of_mass's bracket in rho_c (stars/hydrostatic.py)
-MATCH_TOLERANCE = 0.02  # the matched star's relaxed rho_c within this (in ln) of the 1D model's
+MATCH_TOLERANCE = 0.04  # the matched star's relaxed rho_c within this (in ln) of the 1D model's
 MATCH_ATTEMPTS = 4      # relaxations tried before the matched star is an error
 # deficit_guess: eps = 0.0205 (2000 / n)^0.5 (the default star matched at n = 2000, the
 # exponent of the 1.2 Msun star's eps from n = 2000 to 8000: docs/measurements.md)
 DEFICIT_AT_2000, DEFICIT_EXPONENT = 0.0205, 0.5
+# and + 0.19 x the core's pressure excess (n = 2000, 7e8 K: the excess 0.90 % moved the
+# matched eps from 0.0205 to 0.0222)
+DEFICIT_PER_CORE_EXCESS = 0.19
 ONEZONE_TIME_FACTOR = 10.0  # the one-zone reference integrates up to this x t_end (nan if no runaway)
 
 # the white dwarf's star-building, gravity, viscosity and solver defaults; the mass follows
@@ -87,7 +90,7 @@ IGNITION_PARAMS = {
                          "model's mass"),
     "gravity_deficit": Param(None, float, "", "SPH's effective gravity deficit eps of the matched star (its "
                              "lattice is the 1D model at G (1 - eps)); none = found by relaxing and correcting "
-                             "until the centre is within 2 % of rho_c", minimum=0.0, maximum=0.2, optional=True),
+                             "until the centre is within 4 % of rho_c", minimum=0.0, maximum=0.2, optional=True),
 }
 
 
@@ -154,7 +157,7 @@ class WDIgnition(WhiteDwarf):
         tried: list[tuple[float, float]] = []  # (eps, ln(relaxed rho_c / target))
         if deficit is None:  # the lattice star (relax off) is matched by construction: eps = 0
             deficit = None if star["relax"] else 0.0
-        eps = deficit_guess(star["n"]) if deficit is None else deficit
+        eps = deficit_guess(star["n"], core_pressure_excess(spec.eos, target, star)) if deficit is None else deficit
         for attempt in range(1, MATCH_ATTEMPTS + 1):
             lattice = replace(spec, model=scaled_model(spec.model, eps))
             star_eps = {**star, "mass": lattice.model.mass / M_SUN}
@@ -289,10 +292,11 @@ def next_deficit(tried: list[tuple[float, float]], mass_ratio: float) -> float:
     return 1.0 - (1.0 - eps) * mass_ratio ** (2.0 / 3.0)
 
 
-def deficit_guess(n: int) -> float:
-    """First guess of the matched star's gravity deficit at n particles: measured on relaxed
-    stars (docs/measurements.md, "The relaxed star's central density")."""
-    return DEFICIT_AT_2000 * (2000.0 / n) ** DEFICIT_EXPONENT
+def deficit_guess(n: int, excess: float = 0.0) -> float:
+    """First guess of the matched star's eps at n particles: SPH's share, measured on relaxed
+    stars, plus the hot core's, in proportion to its pressure excess at rho_c
+    (docs/measurements.md, "The relaxed star's central density")."""
+    return DEFICIT_AT_2000 * (2000.0 / n) ** DEFICIT_EXPONENT + DEFICIT_PER_CORE_EXCESS * excess
 
 
 def core_count(core_mass: float, particle_mass: float) -> int:
@@ -305,6 +309,13 @@ def hot_core(p, core_mass: float) -> np.ndarray:
     """Rows of the hot core's particles: the lattice's innermost ``core_count`` by id (the
     lattice numbers its particles outward, and the relaxation heats these ids)."""
     return np.flatnonzero(p.ids < core_count(core_mass, p.mass[0]))
+
+
+def core_pressure_excess(eos, rho: float, values) -> float:
+    """P(rho, core_temperature) / P(rho, temperature) - 1: the hot core's extra pressure."""
+    hot, cold = (float(eos.thermo(np.array([rho]), np.array([values[k]])).pressure[0])
+                 for k in ("core_temperature", "temperature"))
+    return hot / cold - 1.0
 
 
 def hot_core_key(values) -> dict:
