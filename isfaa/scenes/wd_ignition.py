@@ -6,13 +6,14 @@ structure integrated outward from rho_c (``stars.hydrostatic``), and the white_d
 scene's ``star_spec`` (its root find of rho_c on M) then rebuilds and caches the model.
 Default: rho_c = 2.6e9 g/cc -> M = 1.3694 Msun, R = 1904 km.  The 1D models reach rho_c in MODEL_RHO_C_RANGE (the bracket of
 ``model_of_mass``).
-The hot core is relaxed with the star: the lattice numbers its particles outward, and the
-relaxation's isothermal phase resets the innermost ones (enclosed mass <= ``core_mass``) to
-u(rho, core_temperature) and the rest to u(rho, temperature) at every step
-(``relax_energy``); its adiabatic probes then keep each particle's entropy.  After the
-relaxation every particle is set once more to its temperature at its relaxed density,
-which undoes the probes' small viscous heating.  The core's extra thermal pressure is
-then in equilibrium: at 2.6e9 g/cc, P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (summary
+The hot core is relaxed with the star: the lattice numbers its particles outward, and every
+damped step of the relaxation (``isothermal_rounds``) resets the innermost ones (enclosed
+mass <= ``core_mass``) to u(rho, core_temperature) and the rest to u(rho, temperature)
+(``relax_energy``); the undamped adiabatic probes test that state, and the one returned is
+a probe's start, so the run starts at exactly the temperatures asked, in equilibrium (with
+adiabatic rounds, at n = 2000 the core's T spread about 7e8 K by the rounds' compressions,
+and its reset to 7e8 K at the start set off a contraction that heated the core's edge by
+3-4 % in 1 s).  The core's extra thermal pressure is then in equilibrium: at 2.6e9 g/cc, P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (summary
 ``core_pressure_excess``).  A core heated after a cold relaxation instead would expand on
 the dynamical time, and near M_Ch it expands a lot: at n = 2000 and 7e8 K, rho_c fell from
 2.59e9 to 2.26e9 and T_c from 7e8 to 6.58e8 K in 3 s (docs/measurements.md).
@@ -119,6 +120,8 @@ class WDIgnition(WhiteDwarf):
     implicit_advice = ("not yet: implicit K = 100 measured 1.3x (8e8 K core) to 4x (9e8 K) slower than explicit "
                        "at n = 1000, its steps held at 1-2 dt_Courant with rejections (issue: steps beyond the "
                        "dynamical time)")
+    # the core's T must be the one asked when the run starts, and the star in equilibrium with it
+    isothermal_rounds = True
     params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
               "t_end": Param(20.0, float, "s", "end time, if the runaway has not stopped the run before "
                              "(one-zone runaway at the defaults: 8.1 s)", positive=True),
@@ -320,7 +323,8 @@ def core_pressure_excess(eos, rho: float, values) -> float:
 
 def hot_core_key(values) -> dict:
     """What the hot core adds to a relaxed star's cache key."""
-    return {"core_temperature": values["core_temperature"], "core_mass": values["core_mass"]}
+    return {"core_temperature": values["core_temperature"], "core_mass": values["core_mass"],
+            "relax_rounds": "isothermal"}
 
 
 def onezone_time(setup, values, rho_c: float) -> float:

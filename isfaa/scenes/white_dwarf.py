@@ -206,6 +206,7 @@ class WhiteDwarf(Scene):
                        "explicit on the 1e4 star over 15 s at equal accuracy; K = 10-1000 all pay (1.8-3.8x)")
     params = WHITE_DWARF_PARAMS
     name_of_model = "white_dwarf"  # cache entry shared by every scene built on this star
+    isothermal_rounds = False  # RelaxOptions.isothermal_rounds of this scene's relaxation
 
     def validate(self, values) -> None:
         star_spec(values)
@@ -243,7 +244,8 @@ class WhiteDwarf(Scene):
         p = self.lattice_star(values, spec, physics, domain)
         iso = self.relax_energy(values, spec, p)
         opt = RelaxOptions(spec.t_dyn, values["relax_tol"], max_time=values["relax_max_time"],
-                           courant=values["courant"], force_factor=values["force_factor"])
+                           courant=values["courant"], force_factor=values["force_factor"],
+                           isothermal_rounds=self.isothermal_rounds)
         try:
             res = relax_star(physics, domain, p, values["eta"], iso, opt, log=lambda s: print(s, file=sys.stderr))
         except (NumericalInstability, EOSRangeError) as err:  # e.g. a surface particle's u below zero

@@ -6,7 +6,8 @@ the velocities by exp(-dt / t_damp) (Lucy 1977; Price et al. 2018, PASA 35, e031
            temperature each particle is given (``reset_energy``: the 1D model's T0, or a hot
            core's), so the star settles at that entropy profile (as Phantom's relax-o-matic
            holds s(m), Lau et al. 2022, MNRAS 512, 5462, appendix C);
-  phase 2 (adiabatic): damped rounds of ``round_time`` alternate with undamped probes:
+  phase 2 (adiabatic; ``isothermal_rounds``: the rounds reset u as phase 1 does, the
+           probes stay adiabatic): damped rounds of ``round_time`` alternate with undamped probes:
            the star, released from rest, is followed for ``probe_time``; it counts as
            relaxed when the probe's kinetic energy stays below ``tol`` |E_grav|, and the
            state at the start of that probe is returned.
@@ -50,6 +51,9 @@ class RelaxOptions:
     max_time: float = 30.0        # give up after this much simulated time (t_dyn)
     courant: float = 0.3
     force_factor: float = 0.25
+    # phase 2's damped rounds also reset u (not only phase 1): each probe then starts from
+    # u(rho, T) exactly, and the state returned is that of the profile asked, in equilibrium
+    isothermal_rounds: bool = False
 
 
 @dataclass
@@ -95,7 +99,7 @@ def relax_star(physics: Physics, domain: Domain, particles: ParticleSet, eta: fl
     advance(opt.isothermal_time * opt.t_dyn, damped=True, isothermal=True)
     probes, ratio = 0, np.inf
     while state.time < opt.max_time * opt.t_dyn:
-        advance(opt.round_time * opt.t_dyn, damped=True)
+        advance(opt.round_time * opt.t_dyn, damped=True, isothermal=opt.isothermal_rounds)
         state.particles.vel[:] = 0.0
         integ.evaluate(state)
         start = (copy.deepcopy(state.particles), state.time, state.step)
