@@ -527,3 +527,24 @@ def test_timestep_bounds_the_temperature_change():
         ydot = zone_rhs(NET, rho[i], temp[i], xmass[i] / NET.a)[0]
         assert eps_nuc[i] == pytest.approx(energy_rate(NET, ydot), rel=1e-13)
     np.testing.assert_allclose(eps_nu, _eps_nu(burning, xmass, rho, temp), rtol=1e-15)
+
+
+def test_particles_below_the_temperature_floor_do_not_burn():
+    """min_temperature skips a particle colder than it at the step's start: its composition
+    stays, its source, loss and derivatives are 0; the others burn exactly as without the
+    floor (each particle's burn is its own).  What is skipped is negligible: at 5e7 K and
+    2.6e9 g/cc eps_nuc = 3.6e-10 and eps_nu = 5.3e-3 erg/g/s."""
+    x0 = np.array([X_CO, X_CO, X_ASH])
+    rho, temp, dt = np.array([2.6e9, 2.6e9, 3e9]), np.array([5e7, 8e8, 1.2e9]), 1e-3
+    floored = NuclearBurning(min_temperature=1e8)
+    every = NuclearBurning(min_temperature=0.0)
+    a = floored.step(floored.start(x0, rho, temp, dt), rho, temp)
+    b = every.step(every.start(x0, rho, temp, dt), rho, temp)
+    np.testing.assert_array_equal(a.xmass[0], x0[0])
+    assert a.source[0] == a.ds_dt[0] == a.ds_drho[0] == a.e_nu[0] == 0.0
+    for f in ("xmass", "source", "ds_dt", "ds_drho", "e_nu"):
+        np.testing.assert_array_equal(getattr(a, f)[1:], getattr(b, f)[1:])
+    # the skipped particle's burn without the floor: its heat over dt is below 1e-11 erg/g
+    assert abs(b.source[0]) < 1e-11
+    eps_nuc, eps_nu = every.heating(x0[:1], rho[:1], temp[:1])
+    assert eps_nuc[0] < 1e-9 and eps_nu[0] < 1e-2

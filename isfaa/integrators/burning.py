@@ -41,23 +41,27 @@ def explicit_burn(physics, p: ParticleSet, dt: float, rho0: np.ndarray, temp0: n
     burning = physics.burning
     u_hydro = p.u.copy()
     trial = p.copy()
-    t_guess = temp0
     start = burning.start(p.xmass, rho0, temp0, dt)
-    for _ in range(SELF_HEATING_ITERATIONS):
-        state = physics.eos_state(trial, t_guess=t_guess)
+    act = start.active  # the particles colder than min_temperature do not burn: no EOS work
+    temp = np.array(temp0, dtype=np.float64)
+
+    def burn_at(trial):
+        state = physics.eos_state(trial, act, t_guess=temp)
+        temp[act] = state.temperature
         try:
-            burn = burning.step(start, p.rho, state.temperature)
+            return state, burning.step(start, p.rho, temp)
         except FloatingPointError as err:
             raise NumericalInstability(str(err)) from None
-        g = trial.u - u_hydro - burn.source
+
+    for _ in range(SELF_HEATING_ITERATIONS):
+        state, burn = burn_at(trial)
+        g = trial.u[act] - u_hydro[act] - burn.source[act]
         # Newton on u' (damped where the burn's heating outgrows u': 1 - dS/du' <= 0.1 means
         # the step is near a runaway within itself, which the step bound should prevent)
-        du = -g / np.maximum(1.0 - burn.ds_dt * state.dt_du, 0.1)
-        trial.u = trial.u + du
-        t_guess = state.temperature
-        if np.max(np.abs(du) / np.abs(trial.u)) < SELF_HEATING_TOLERANCE:
-            state = physics.eos_state(trial, t_guess=t_guess)
-            burn = burning.step(start, p.rho, state.temperature)
+        du = -g / np.maximum(1.0 - burn.ds_dt[act] * state.dt_du, 0.1)
+        trial.u[act] = trial.u[act] + du
+        if len(act) == 0 or np.max(np.abs(du) / np.abs(trial.u[act])) < SELF_HEATING_TOLERANCE:
+            _, burn = burn_at(trial)
             return burn, burn.source  # the heat is the burn's own, so the bookkeeping closes
     raise NumericalInstability(f"self-heating burn did not converge in {SELF_HEATING_ITERATIONS} iterations "
                                f"(dt = {dt:.4g} s)")

@@ -37,6 +37,9 @@ BURNING_PARAMS = {
                       "max_dlnT T: resolves the runaway's timing)", positive=True, maximum=0.5),
     "burn_theta": Param(0.5, float, "", "the burn's weight of the step's end: 1/2 trapezoidal (second order in "
                         "the runaway's timing), 1 backward Euler (L-stable, first order)", minimum=0.5, maximum=1.0),
+    "burn_min_temperature": Param(1e8, float, "K", "particles colder than this at a step's start neither burn "
+                                  "nor lose neutrinos over it (at 1e8 K: eps_nuc <= 3e-6, eps_nu <= 30 erg/g/s)",
+                                  positive=True),
     "stop_temperature": Param(1e9, float, "K", "the run ends when the hottest particle reaches this "
                               "temperature (the runaway)", positive=True),
     "coulomb": Param(True, bool, "", "Coulomb (ion-ion) correction of the stellar EOS"),
@@ -47,7 +50,7 @@ NETWORK_TO_EOS = {"p": "H1", "he4": "He4", "c12": "C12", "o16": "O16", "ne20": "
 
 def make_burning(values) -> NuclearBurning:
     return NuclearBurning(screening=values["screening"], neutrinos=values["neutrinos"], max_dlnT=values["max_dlnT"],
-                          theta=values["burn_theta"])
+                          theta=values["burn_theta"], min_temperature=values["burn_min_temperature"])
 
 
 def parse_composition(burning: NuclearBurning, spec: str) -> np.ndarray:

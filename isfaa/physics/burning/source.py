@@ -58,11 +58,12 @@ class BurnStart:
     the start composition's abar, zbar (the screening's and the losses'), and dt."""
 
     y0: np.ndarray
-    known: np.ndarray
+    known: np.ndarray      # of the burning particles (rows ``active``) only, as are abar, zbar
     enu_known: np.ndarray
     abar: np.ndarray
     zbar: np.ndarray
     dt: float
+    active: np.ndarray     # rows at or above ``min_temperature`` at the step's start
 
 
 @dataclass(frozen=True)
@@ -71,12 +72,17 @@ class NuclearBurning:
     docstring).  ``screening``: chugunov_2007 | screen5 | none; ``max_dlnT``: the largest
     fractional temperature change per step the step control allows; ``theta``: the burn's
     weight of the step's end for fuel, ash and the neutrino losses (``burn.py``: 1/2
-    trapezoidal, 1 backward Euler; the light particles' captures take 1 always)."""
+    trapezoidal, 1 backward Euler; the light particles' captures take 1 always);
+    ``min_temperature``: particles colder than this at a step's start neither burn nor lose
+    neutrinos over it (at <= 1e8 K and 1e6-2.6e9 g/cc, eps_nuc <= 3e-6 and eps_nu <= 30
+    erg/g/s, a fraction <= 3e-10 of the ions' heat per 1e4 s), so a star's cold envelope
+    pays nothing for the burning."""
 
     screening: str = "chugunov_2007"
     neutrinos: bool = True
     max_dlnT: float = 0.005
     theta: float = 0.5
+    min_temperature: float = 1e8
     network: Network = field(default_factory=load_network)
     name: str = "burning"
 
@@ -139,16 +145,17 @@ class NuclearBurning:
     def start(self, xmass0: np.ndarray, rho0: np.ndarray, temp0: np.ndarray, dt: float) -> "BurnStart":
         """The step's known parts from its start state (``burn.start_terms``), shared by every
         residual evaluation of the step."""
-        n, ns = xmass0.shape
-        _, abar, zbar = self.moments(xmass0)
+        active = np.flatnonzero(np.asarray(temp0) >= self.min_temperature)
         y0 = xmass0 / self.network.a
-        known, enu_known = np.empty((n, ns)), np.empty(n)
+        _, abar, zbar = self.moments(xmass0[active])
+        known, enu_known = np.empty((len(active), xmass0.shape[1])), np.empty(len(active))
         net = self.network
-        start_terms(np.ascontiguousarray(rho0, dtype=np.float64), np.ascontiguousarray(temp0, dtype=np.float64), y0,
+        start_terms(np.ascontiguousarray(rho0[active], dtype=np.float64),
+                    np.ascontiguousarray(temp0[active], dtype=np.float64), np.ascontiguousarray(y0[active]),
                     float(dt), self.reaction_theta, self.theta, abar, zbar, net.z, net.reactants, net.stoich, net.prefactor, net.dens_exp,
                     net.set_start, net.sets, net.screen, net.pairs, SCREENING_CODES[self.screening], self.neutrinos,
                     known, enu_known)
-        return BurnStart(y0, known, enu_known, abar, zbar, float(dt))
+        return BurnStart(y0, known, enu_known, abar, zbar, float(dt), active)
 
     def step(self, start: "BurnStart", rho: np.ndarray, temp: np.ndarray, derivatives: bool = True,
              guess: "BurnStep | None" = None) -> BurnStep:
@@ -157,22 +164,28 @@ class NuclearBurning:
         a residual evaluation needs S alone), Newton starting from ``guess``'s composition
         (default the start's); raises FloatingPointError naming the particle where the burn
         does not converge."""
-        n, ns = start.y0.shape
+        act = start.active
+        n, ns = len(act), start.y0.shape[1]
         y1, out = np.empty((n, ns)), [np.empty(n) for _ in range(4)]
         if not derivatives:
             out[1][:] = out[2][:] = np.nan
         iterations = np.empty(n, np.int64)
         y_guess = start.y0 if guess is None else guess.xmass / self.network.a
-        burn_particles(start.known, start.enu_known, np.ascontiguousarray(rho, dtype=np.float64),
-                       np.ascontiguousarray(temp, dtype=np.float64), start.y0, y_guess,
-                       self.reaction_theta, start.dt, self.theta * start.dt,
+        burn_particles(start.known, start.enu_known, np.ascontiguousarray(rho[act], dtype=np.float64),
+                       np.ascontiguousarray(temp[act], dtype=np.float64), np.ascontiguousarray(start.y0[act]),
+                       np.ascontiguousarray(y_guess[act]), self.reaction_theta, start.dt, self.theta * start.dt,
                        start.abar, start.zbar, *self._args(), bool(derivatives), y1, *out, iterations)
         bad = (iterations < 0) | ~np.isfinite(out[0])
         if np.any(bad):
-            i = int(np.argmax(bad))
+            i = int(act[np.argmax(bad)])
             raise FloatingPointError(f"nuclear burn did not converge at particle {i} "
                                      f"(rho = {rho[i]:.4g} g/cc, T = {temp[i]:.4g} K, dt = {start.dt:.4g} s)")
-        return BurnStep(y1 * self.network.a, *out)
+        y_all = start.y0.copy()
+        y_all[act] = y1
+        full = [np.zeros(len(start.y0)) for _ in range(4)]  # the cold particles: no source, no loss
+        for f, o in zip(full, out):
+            f[act] = o
+        return BurnStep(y_all * self.network.a, *full)
 
     def heating(self, xmass: np.ndarray, rho: np.ndarray, temp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(eps_nuc, eps_nu) per particle (erg/g/s) at its state."""
@@ -186,7 +199,11 @@ class NuclearBurning:
     def timestep(self, xmass: np.ndarray, rho: np.ndarray, eos_state) -> float:
         """The largest dt with |dT/dt| dt <= max_dlnT T on every particle, dT/dt = (eps_nuc -
         eps_nu) (dT/du)_rho."""
-        eps_nuc, eps_nu = self.heating(xmass, rho, eos_state.temperature)
-        tdot = np.abs(eps_nuc - eps_nu) * eos_state.dt_du
+        act = np.flatnonzero(eos_state.temperature >= self.min_temperature)
+        if len(act) == 0:
+            return float("inf")
+        temp = eos_state.temperature[act]
+        eps_nuc, eps_nu = self.heating(xmass[act], rho[act], temp)
+        tdot = np.abs(eps_nuc - eps_nu) * eos_state.dt_du[act]
         with np.errstate(divide="ignore"):
-            return float(np.min(self.max_dlnT * eos_state.temperature / tdot))
+            return float(np.min(self.max_dlnT * temp / tdot))
