@@ -544,7 +544,9 @@ def test_particles_below_the_temperature_floor_do_not_burn():
     assert a.source[0] == a.ds_dt[0] == a.ds_drho[0] == a.e_nu[0] == 0.0
     for f in ("xmass", "source", "ds_dt", "ds_drho", "e_nu"):
         np.testing.assert_array_equal(getattr(a, f)[1:], getattr(b, f)[1:])
-    # the skipped particle's burn without the floor: its heat over dt is below 1e-11 erg/g
-    assert abs(b.source[0]) < 1e-11
+    # the skipped particle's burn without the floor: the losses' -eps_nu dt = -5.3e-6 erg/g
+    # (at fixed rho, T the burn's source is (eps_nuc - eps_nu) dt to the burn's tolerance),
+    # ~1e-19 of its u (~5e13 erg/g of ion heat alone at 5e7 K)
     eps_nuc, eps_nu = every.heating(x0[:1], rho[:1], temp[:1])
     assert eps_nuc[0] < 1e-9 and eps_nu[0] < 1e-2
+    assert b.source[0] == pytest.approx((eps_nuc[0] - eps_nu[0]) * dt, rel=1e-6)
