@@ -99,6 +99,7 @@ def test_hot_core_on_the_star_of_the_given_central_density():
 
 SUMMARY_KEYS = ("t_runaway", "runaway_radius", "runaway_density", "E_nuc", "E_nu", "energy_bookkeeping_error",
                 "e_kin_max", "e_kin_max_over_e_grav", "rho_c_over_model", "t_runaway_onezone", "T_c_initial",
+                "t_runaway_onezone_densest", "rho_max_initial", "gravity_deficit", "mass",
                 "rho_c_initial", "core_pressure_excess", "core_particles", "model_mass")
 
 
@@ -144,6 +145,9 @@ def test_a_few_burning_steps_keep_the_energy_books(tmp_path, integrator):
     # the one-zone runaway from the star's central density (8.6 ms at 2.2e9 g/cc); 10 t_end
     # is past it
     assert 0.005 < s["t_runaway_onezone"] < 0.02
+    # the densest core particle is denser than the central mean, so its one-zone runaway is sooner
+    assert s["rho_max_initial"] >= s["rho_c_initial"]
+    assert s["t_runaway_onezone_densest"] <= s["t_runaway_onezone"]
 
 
 @pytest.mark.slow

@@ -222,7 +222,8 @@ class WDIgnition(WhiteDwarf):
         centre = central_mask(p)
         hot = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["core_temperature"])).pressure
         cold = spec.eos.thermo(p.rho[centre], np.full(len(centre), values["temperature"])).pressure
-        data = {"spec": spec, "relax": info, "match": match, "xmass0": xmass, "core": core, "mass": star["mass"],
+        data = {"spec": spec, "relax": info, "match": match, "rho_max_initial": float(np.max(p.rho[core])),
+                "xmass0": xmass, "core": core, "mass": star["mass"],
                 "core_pressure_excess": float(np.mean(hot / cold) - 1.0)}
         return SceneSetup(p, domain, replace(hydro, burning=burning), SnapshotUnits.cgs(), data=data)
 
@@ -270,6 +271,10 @@ class WDIgnition(WhiteDwarf):
             "t_dyn": spec.t_dyn, "dynamical_times": t / spec.t_dyn,
         }
         out["t_runaway_onezone"] = onezone_time(setup, values, out["rho_c_initial"])
+        # the densest particle runs away first (no conduction: each burns in place): the
+        # one-zone time at its density is the reference of a star that neither moves nor mixes
+        out["rho_max_initial"] = setup.data["rho_max_initial"]
+        out["t_runaway_onezone_densest"] = onezone_time(setup, values, out["rho_max_initial"])
         out.update({f"relax_{k}" if not k.startswith("relax") else k: v for k, v in setup.data["relax"].items()})
         return out
 
