@@ -120,7 +120,7 @@ def _run(tmp_path, **sets):
     {"integrator": "explicit"},
     # the direct preset: Newton to 1e-7, so the implicit step's energy error is the theta
     # method's, not a loose Newton tolerance's
-    {"integrator": "implicit", "solver_preset": "direct"},
+    {"integrator": "implicit", "solver_preset": "direct", "newton_tol": 1e-7},
 ])
 def test_a_few_burning_steps_keep_the_energy_books(tmp_path, integrator):
     s, series = _run(tmp_path, t_end=2e-3, snap_dt=2e-3, **integrator)

@@ -44,7 +44,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..io.gadget import SnapshotUnits
-from ..params import Param, ParameterError
+from ..params import COMMON, Param, ParameterError
 from ..particles.particle_set import Domain
 from ..physics.eos.base import EOSRangeError
 from ..stars.hydrostatic import StarModel, integrate_structure, tabulated_law
@@ -117,15 +117,19 @@ class WDIgnition(WhiteDwarf):
     name = "wd_ignition"
     description = "near-Chandrasekhar C/O white dwarf with a hot core running away by carbon burning (CGS)"
     physics_terms = ("continuity", "pressure", "viscosity", "gravity", "burning")
-    implicit_advice = ("not yet: implicit K = 100 measured 1.3x (8e8 K core) to 4x (9e8 K) slower than explicit "
-                       "at n = 1000, its steps held at 1-2 dt_Courant with rejections (issue: steps beyond the "
+    implicit_advice = ("not yet: at n = 2000 (7e8 K core) implicit K = 100 ran away within 1.6 % of explicit at "
+                       "0.89x its speed, Newton holding the steps at 6-13 dt_Courant (issue: steps beyond the "
                        "dynamical time)")
     # the core's T must be the one asked when the run starts, and the star in equilibrium with it
     isothermal_rounds = True
     params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
               "t_end": Param(20.0, float, "s", "end time, if the runaway has not stopped the run before "
                              "(one-zone runaway at the defaults: 8.1 s)", positive=True),
-              "snap_dt": Param(1.0, float, "s", "simulated time between snapshots", positive=True)}
+              "snap_dt": Param(1.0, float, "s", "simulated time between snapshots", positive=True),
+              # the quasi-static preset's 3e-3 leaves the energy residual, with the burn's steep
+              # source in it, unconverged: at n = 2000 that run ran away 8.1 % before explicit,
+              # at 1e-6 1.6 % (docs/measurements.md, "The relaxed star's central density")
+              "newton_tol": replace(COMMON["newton_tol"], default=1e-6)}
 
     # -- the star ---------------------------------------------------------------------
     def star_values(self, values) -> dict:
