@@ -47,17 +47,24 @@ def consistent_density(pos, mass, h0, kernel: Kernel, eta: float, periods, lo,
     h = np.array(h0, dtype=np.float64)
     skin = 0.3
     nl = build_neighbour_list(pos, h, periods, lo, skin=skin)
+    last = np.zeros_like(h)
     for it in range(max_iter):
         if not nl.still_valid(pos, h, periods):
             nl = build_neighbour_list(pos, h, periods, lo, skin=skin)
         rho = summation_density(pos, mass, h, nl.offsets, nl.indices, periods, kernel.kind, kernel.sigma)
         h_new = smoothing_length(mass, rho, eta, kernel.dim)
         change = np.max(np.abs(h_new / h - 1.0))
-        # damped update: the plain fixed point oscillates where density gradients are steep,
-        # and at a star's sparse surface it can settle into a 2-cycle (the 16000-particle
-        # lattice star stalled at a change of 1.7e-7): after DAMPED_AFTER rounds every update
-        # is damped, which takes a 2-cycle's slope of -1 to 0
-        h = 0.5 * (h + h_new) if change > 0.05 or it >= DAMPED_AFTER else h_new
+        step = h_new - h
+        # damped update: the plain fixed point oscillates where density gradients are steep;
+        # and at a star's sparse surface a particle can settle into a 2-cycle (the
+        # 16000-particle lattice star stalled at a change of 1.7e-7), so after DAMPED_AFTER
+        # rounds a particle whose update reversed its last one takes half of it (a 2-cycle's
+        # slope -1 becomes 0; monotone convergence is left as it is)
+        if change > 0.05:
+            step = 0.5 * step
+        elif it >= DAMPED_AFTER:
+            step = np.where(step * last < 0.0, 0.5 * step, step)
+        h, last = h + step, step
         if change < tol:
             return rho, h_new
     raise RuntimeError(f"smoothing lengths did not converge (last relative change {change:.2e})")
