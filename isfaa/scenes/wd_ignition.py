@@ -4,8 +4,8 @@ The star: the isothermal 1D model (``temperature``, ``composition``, stellar EOS
 Coulomb term) of central density ``rho_c``; its mass M is that of the hydrostatic
 structure integrated outward from rho_c (``stars.hydrostatic``), and the white_dwarf
 scene's ``star_spec`` (its root find of rho_c on M) then rebuilds and caches the model.
-Default: rho_c = 2.6e9 g/cc -> M = 1.3694 Msun, R = 1904 km.  The 1D models reach rho_c in MODEL_RHO_C_RANGE (the bracket of
-``model_of_mass``).
+Default: rho_c = 2.6e9 g/cc -> M = 1.3694 Msun, R = 1904 km.  The 1D models reach rho_c in
+MODEL_RHO_C_RANGE (the bracket of ``model_of_mass``).
 The hot core is relaxed with the star: the lattice numbers its particles outward, and every
 damped step of the relaxation (``isothermal_rounds``) resets the innermost ones (enclosed
 mass <= ``core_mass``) to u(rho, core_temperature) and the rest to u(rho, temperature)
@@ -13,28 +13,31 @@ mass <= ``core_mass``) to u(rho, core_temperature) and the rest to u(rho, temper
 a probe's start, so the run starts at exactly the temperatures asked, in equilibrium (with
 adiabatic rounds, at n = 2000 the core's T spread about 7e8 K by the rounds' compressions,
 and its reset to 7e8 K at the start set off a contraction that heated the core's edge by
-3-4 % in 1 s).  The core's extra thermal pressure is then in equilibrium: at 2.6e9 g/cc, P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (summary
-``core_pressure_excess``).  A core heated after a cold relaxation instead would expand on
-the dynamical time, and near M_Ch it expands a lot: at n = 2000 and 7e8 K, rho_c fell from
-2.59e9 to 2.26e9 and T_c from 7e8 to 6.58e8 K in 3 s (docs/measurements.md).
+3-4 % in 1 s).  The core's extra thermal pressure is then in equilibrium: at 2.6e9 g/cc,
+P(rho, 7e8 K) / P(rho, 1e7 K) - 1 = 0.90 % (summary ``core_pressure_excess``).  A core
+heated after a cold relaxation instead would expand on the dynamical time, and near M_Ch
+it expands a lot: at n = 2000 and 7e8 K, rho_c fell from 2.59e9 to 2.26e9 and T_c from
+7e8 to 6.58e8 K in 3 s (docs/measurements.md).
 The matched star (``rho_c_match``, the default): a relaxed SPH star of n particles stands
 where the 1D model of gravity G (1 - eps) stands, eps ~ 1-3 % at n = 1e3-1e4 (SPH's
 discretisation error), and near M_Ch d ln rho_c / d ln G = 40, so the star of the 1D
-model's mass relaxes to 0.2-0.8 of its rho_c; the hot core's pressure lowers it further.  The scene therefore lays its lattice on the 1D model scaled to
-G (1 - eps) (the same rho(r), a mass (1 - eps)^(-3/2) above the model's) and relaxes it with
-the true G, correcting eps until the relaxed hot star's centre is within 4 % of rho_c
-(``WDIgnition.matched_star``; eps then also holds the hot core's share; summary ``gravity_deficit``, ``mass`` beside ``model_mass``,
-``rho_c_over_model``).  Small tests take ``relax=false`` (the lattice star, far from SPH
-equilibrium: fine for the machinery, not for ignition).
+model's mass relaxes to 0.2-0.8 of its rho_c; the hot core's pressure lowers it further.
+The scene therefore lays its lattice on the 1D model scaled to G (1 - eps) (the same
+rho(r), a mass (1 - eps)^(-3/2) above the model's) and relaxes it with the true G,
+correcting eps until the relaxed hot star's centre is within 4 % of rho_c
+(``WDIgnition.matched_star``; eps then also holds the hot core's share; summary
+``gravity_deficit``, ``mass`` beside ``model_mass``, ``rho_c_over_model``).  Small tests
+take ``relax=false`` (the lattice star, far from SPH equilibrium: fine for the machinery,
+not for ignition).
 Burning (``physics/burning``, burn_box's parameters): no heat conduction, so each
 particle burns in place; the run stops when the hottest particle reaches
 ``stop_temperature`` (``t_runaway``, interpolated in ln T), and the summary gives where
 (radius from the centre of mass, density) that particle is.  The reference
 ``t_runaway_onezone`` is pynucastro's isochoric one-zone runaway (``solutions.onezone``)
-at the star's initial rho_c (the central particles' mean) and core_temperature; at rho = 2.6e9 it takes 8.14 s from
-7e8 K, 0.489 s from 8e8 K, 0.0389 s from 9e8 K, so only the coolest default core lives
-long enough for the star's dynamical adjustment and convective motion (peak E_kin) to
-matter.
+at the star's initial rho_c (the central particles' mean) and core_temperature, and
+``t_runaway_onezone_densest`` the same at the densest core particle's density, the one
+that runs away first; at rho = 2.6e9 it takes 226 s from 6e8 K, 39.8 s from 6.5e8 K,
+8.14 s from 7e8 K and 0.489 s from 8e8 K.
 """
 from __future__ import annotations
 
@@ -145,12 +148,12 @@ class WDIgnition(WhiteDwarf):
         return {**values, "mass": mass / M_SUN, "eos": "stellar", "composition": comp, "pulse_velocity": 0.0}
 
     def matched_star(self, star: dict, spec, hydro, domain, deficit: float | None) -> tuple:
-        """The relaxed cold star whose centre has the 1D model's rho_c, its relaxation's info
-        and the match's (eps, relaxations).
+        """The relaxed star (its hot core relaxed with it) whose centre has the 1D model's
+        rho_c, its relaxation's info and the match's (eps, relaxations).
 
         A relaxed SPH star of n particles stands where the 1D model of gravity G (1 - eps)
-        stands (eps ~ 1-3 %: the O(h^2) error of SPH's pressure gradient and softened
-        gravity, docs/scenes/white_dwarfs.md), and near M_Ch a small eps moves rho_c a lot
+        stands (eps ~ 1-3 %, ~n^(-1/2): the discretisation error of SPH's pressure force and
+        softened gravity, docs/scenes/white_dwarfs.md), and near M_Ch a small eps moves rho_c a lot
         (d ln rho_c / d ln G = 40 at 2.6e9 g/cc).  So the lattice is laid on the 1D model
         scaled to G (1 - eps) (``scaled_model``: same rho(r) shape, mass x (1 - eps)^(-3/2))
         and relaxed with the true G.  With ``deficit`` None, eps starts at
@@ -162,8 +165,8 @@ class WDIgnition(WhiteDwarf):
         """
         target = spec.model.rho_c
         tried: list[tuple[float, float]] = []  # (eps, ln(relaxed rho_c / target))
-        if deficit is None:  # the lattice star (relax off) is matched by construction: eps = 0
-            deficit = None if star["relax"] else 0.0
+        if deficit is None and not star["relax"]:  # the lattice star is the model's: eps = 0
+            deficit = 0.0
         eps = deficit_guess(star["n"], core_pressure_excess(spec.eos, target, star)) if deficit is None else deficit
         for attempt in range(1, MATCH_ATTEMPTS + 1):
             lattice = replace(spec, model=scaled_model(spec.model, eps))
