@@ -167,29 +167,29 @@ def test_the_hot_core_runs_away_where_the_densest_hot_particle_is(tmp_path):
 
 @pytest.mark.slow
 def test_the_hot_core_is_relaxed_with_the_star_and_the_star_is_cached():
-    # a 1.15 Msun star (rho_c 1e8): 500 particles relax in 3 probes (~1 min); the star of the
-    # 1D model's mass (rho_c_match off: one relaxation)
-    sets = {"n": 500, "relax": True, "rho_c": 1e8, "kernel": "cubic_spline", "relax_tol": 1e-4,
-            "core_temperature": 8e8, "rho_c_match": False}
+    # a 1.15 Msun star (rho_c 1e8): 500 particles (Wendland C2, the scene's kernel) relax in
+    # 2 probes (~1 min); the star of the 1D model's mass (rho_c_match off: one relaxation).
+    # (The cubic spline's 500-particle star with this 8e8 K core broke down after 17 t_dyn
+    # of probes above 1e-4.)
+    sets = {"n": 500, "relax": True, "rho_c": 1e8, "relax_tol": 1e-4, "core_temperature": 8e8,
+            "rho_c_match": False}
     setup, values = _build(**sets)
     assert setup.data["relax"]["relaxed"] == 1.0 and setup.data["relax"]["from_cache"] == 0.0
     temp = setup.physics.eos_state(setup.particles).temperature
     core = setup.data["core"]
     envelope = np.setdiff1d(np.arange(setup.particles.n), core)
-    # every particle is set to its temperature at its relaxed density after the relaxation
     np.testing.assert_allclose(temp[core], 8e8, rtol=1e-6)
     np.testing.assert_allclose(temp[envelope], 1e7, rtol=1e-6)
-    # the cached relaxed star itself: its core stayed hot through the relaxation's adiabatic
-    # rounds.  Each particle keeps its entropy there, so its T follows its own density
-    # changes since the last isothermal reset (measured at this size: median 7.89e8, the
-    # coolest 6.2e8 K); the envelope stays cold
+    # the cached relaxed star itself: its damped rounds reset every particle to its own T
+    # (the core's ids at 8e8 K) and the state kept is a probe's start, so the relaxed star
+    # holds exactly the temperatures asked (measured: 2e-13), in the equilibrium the probe tested
     star = SCENE.star_values(values)
     relaxed, info = SCENE.initial_particles(star, star_spec(star), None, None, wi.hot_core_key(star))
     assert info["from_cache"] == 1.0
     hot = relaxed.ids < wi.core_count(values["core_mass"] * M_SUN, relaxed.mass[0])
     t_relaxed = star_spec(star).eos.state(relaxed.rho, relaxed.u).temperature
-    assert np.median(t_relaxed[hot]) == pytest.approx(8e8, rel=0.03)
-    assert t_relaxed[hot].min() > 0.7 * 8e8 and t_relaxed[~hot].max() < 0.1 * 8e8
+    np.testing.assert_allclose(t_relaxed[hot], 8e8, rtol=1e-9)
+    np.testing.assert_allclose(t_relaxed[~hot], 1e7, rtol=1e-9)
     again, _ = _build(**sets)
     assert again.data["relax"]["from_cache"] == 1.0
     np.testing.assert_array_equal(again.particles.pos, setup.particles.pos)
