@@ -169,23 +169,26 @@ def _short(v: str) -> str:
 
 def plot_histories(rows: list[dict[str, Any]], results: Path, out: Path) -> None:
     plt = _pyplot()
-    groups = _by(rows, "group")
+    series = {r["run"]: read_run(Path(results) / r["run"]).arrays() for r in rows}
+    groups = {}  # group -> (its headline key, its rows): only groups that record one
+    for group, grows in _by(rows, "group").items():
+        key = next((k for r in grows for k in HISTORY_KEYS if k in series[r["run"]]), None)
+        if key is not None:
+            groups[group] = (key, grows)
     runaway = [r for r in rows if r.get("t_runaway_onezone") is not None
                and any(r.get(k) is not None for k in RUNAWAY_TEMPERATURES)]
     fig, axes = _panels(plt, len(groups) + (1 if runaway else 0))
-    for ax, (group, grows) in zip(axes, groups.items()):
-        key = None
+    for ax, (group, (key, grows)) in zip(axes, groups.items()):
         for r in grows:
-            s = read_run(Path(results) / r["run"]).arrays()
-            key = key or next((k for k in HISTORY_KEYS if k in s), None)
-            if key is None or key not in s:
-                continue
-            ax.plot(s["t"], s[key], lw=1, label=f"{_run_label(r)} {_swept_label(r)}".strip(),
-                    ls="-" if r["status"] == "finished" else ":")
-        ax.set(xlabel="t", ylabel=key or "(no headline series)", title=group,
-               yscale="log" if key and key.startswith("T") else "linear")
-        if key:
-            ax.legend(fontsize=6, ncol=2)
+            s = series[r["run"]]
+            if key in s:
+                ax.plot(s["t"], s[key], lw=1, label=f"{_run_label(r)} {_swept_label(r)}".strip(),
+                        ls="-" if r["status"] == "finished" else ":")
+        ax.set(xlabel="t", ylabel=key, title=group, yscale="log" if key.startswith("T") else "linear")
+        ax.legend(fontsize=6, ncol=2)
+    if not groups and not runaway:
+        axes[0].text(0.5, 0.5, "no run records " + ", ".join(HISTORY_KEYS), ha="center", va="center")
+        axes[0].set_axis_off()
     if runaway:
         _runaway_panel(axes[len(groups)], runaway)
     fig.tight_layout()
