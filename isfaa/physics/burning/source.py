@@ -137,6 +137,10 @@ class NuclearBurning:
         return ye, 1.0 / ytot, ye / ytot
 
     # -- the burn ---------------------------------------------------------------------
+    def burning_rows(self, temp: np.ndarray) -> np.ndarray:
+        """Rows of the particles that burn: at or above ``min_temperature``."""
+        return np.flatnonzero(np.asarray(temp) >= self.min_temperature)
+
     def _args(self):
         net = self.network
         return (net.z, net.a, net.mass_defect, net.reactants, net.stoich, net.prefactor, net.dens_exp,
@@ -145,7 +149,7 @@ class NuclearBurning:
     def start(self, xmass0: np.ndarray, rho0: np.ndarray, temp0: np.ndarray, dt: float) -> "BurnStart":
         """The step's known parts from its start state (``burn.start_terms``), shared by every
         residual evaluation of the step."""
-        active = np.flatnonzero(np.asarray(temp0) >= self.min_temperature)
+        active = self.burning_rows(temp0)
         y0 = xmass0 / self.network.a
         _, abar, zbar = self.moments(xmass0[active])
         known, enu_known = np.empty((len(active), xmass0.shape[1])), np.empty(len(active))
@@ -199,7 +203,7 @@ class NuclearBurning:
     def timestep(self, xmass: np.ndarray, rho: np.ndarray, eos_state) -> float:
         """The largest dt with |dT/dt| dt <= max_dlnT T on every particle, dT/dt = (eps_nuc -
         eps_nu) (dT/du)_rho."""
-        act = np.flatnonzero(eos_state.temperature >= self.min_temperature)
+        act = self.burning_rows(eos_state.temperature)
         if len(act) == 0:
             return float("inf")
         temp = eos_state.temperature[act]
