@@ -550,3 +550,22 @@ def test_particles_below_the_temperature_floor_do_not_burn():
     eps_nuc, eps_nu = every.heating(x0[:1], rho[:1], temp[:1])
     assert eps_nuc[0] < 1e-9 and eps_nu[0] < 1e-2
     assert b.source[0] == pytest.approx((eps_nuc[0] - eps_nu[0]) * dt, rel=1e-6)
+
+
+def test_implicit_step_refused_only_for_the_burns_own_heat():
+    """``burn_jump`` refuses a converged implicit step whose burn heated a particle by more
+    than JUMP_FACTOR x max_dlnT in ln T, |S| (dT/du)_rho / T, and not one whose T changed by
+    the flow alone (a cold envelope particle compressed by 5 %, no burn): judged on the T
+    change itself, the n = 2000 ignition star's steps were held at ~3 dt_Courant."""
+    from isfaa.integrators.implicit.attempt import JUMP_FACTOR, burn_jump
+    burning = NuclearBurning(max_dlnT=0.005)
+    temp = np.array([7e8, 1e7])
+    dt_du = np.array([2e-9, 1e-6])
+    eos_end = SimpleNamespace(temperature=temp, dt_du=dt_du)
+    limit = JUMP_FACTOR * burning.max_dlnT * temp[0] / dt_du[0]  # the heat (erg/g) at the limit
+    quiet = SimpleNamespace(source=np.array([0.99 * limit, 0.0]))
+    hot = SimpleNamespace(source=np.array([1.01 * limit, 0.0]))
+    cooled = SimpleNamespace(source=np.array([-1.01 * limit, 0.0]))  # losses count as heat of either sign
+    assert burn_jump(burning, quiet, eos_end) == ""
+    assert "heated ln T by 0.0101" in burn_jump(burning, hot, eos_end)
+    assert burn_jump(burning, cooled, eos_end) != ""

@@ -29,7 +29,7 @@ if TYPE_CHECKING:
     from .theta import ImplicitTheta
 
 LIST_PASSES = 3  # lists per attempt: the first, then rebuilt around an outrunning solution
-JUMP_FACTOR = 2.0  # a step whose burning changed ln T by more than this x max_dlnT is retried shorter
+JUMP_FACTOR = 2.0  # a step whose burn heated a particle by more than this x max_dlnT in ln T is retried shorter
 
 
 @dataclass(kw_only=True)
@@ -89,7 +89,7 @@ def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
         residual(y, final=True)  # state, rates (with a switch's div v) and context at the solution
         q = residual.q
         if residual.burn is not None:
-            jump = burn_jump(integ.physics.burning, state.eos_state.temperature, residual.ctx.eos_state.temperature)
+            jump = burn_jump(integ.physics.burning, residual.burn, residual.ctx.eos_state)
             if jump:
                 result.converged, result.reason = False, jump
                 return Attempt(result=result, form=form, rebuilds=rebuild)
@@ -110,14 +110,20 @@ def attempt_step(integ: ImplicitTheta, state: SimState, dt: float) -> Attempt:
     raise NumericalInstability(f"particles moved beyond the neighbour list {LIST_PASSES} times in one step")
 
 
-def burn_jump(burning, t_start: np.ndarray, t_end: np.ndarray) -> str:
-    """Why a converged step is refused: the burning changed some particle's T by more than
-    ``JUMP_FACTOR`` x max_dlnT (the step bound predicts the change from the start's heating,
-    which the first steps of fresh fuel underestimate as the proton and alpha captures
-    start), or '' where it did not.  A refused step is retried at dt/2."""
-    jump = float(np.max(np.abs(np.log(t_end / t_start))))
+def burn_jump(burning, burn, eos_end) -> str:
+    """Why a converged step is refused: its burn heated some particle by more than
+    ``JUMP_FACTOR`` x max_dlnT in ln T, |S| (dT/du)_rho / T with the burn's heat S (erg/g
+    over the step) at the step's end, or '' where it did not.  The step bound predicts that
+    change from the start's heating, which the first steps of fresh fuel underestimate as
+    the proton and alpha captures start.  Only the burn's own heat counts: the flow's
+    compressions also change T (the cold envelope's, ~1e7 K, by ~1 % in 3 dt_Courant of the
+    n = 2000 ignition star), and judged by that the steps were held at ~3 dt_Courant while
+    the burning allowed ~600 (docs/measurements.md, "The implicit ignition steps").  A
+    refused step is retried at dt/2."""
+    heat = np.abs(burn.source) * eos_end.dt_du / eos_end.temperature
+    jump = float(np.max(heat)) if heat.size else 0.0
     if jump > JUMP_FACTOR * burning.max_dlnT:
-        return f"burning changed ln T by {jump:.3g} > {JUMP_FACTOR:g} x max_dlnT"
+        return f"the burn heated ln T by {jump:.3g} > {JUMP_FACTOR:g} x max_dlnT"
     return ""
 
 
