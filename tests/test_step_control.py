@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from isfaa.integrators.implicit.step_control import CutCeiling, landing_step
+from isfaa.integrators.implicit.step_control import CutCeiling, judged_work, landing_step
 
 
 def _drive(ceiling, solvable, target, steps):
@@ -191,6 +191,29 @@ def test_implicit_integrator_replays_the_work_of_a_run_series(tmp_path):
               "linear_iterations": np.array([nan, 40.0, 8, 8, 45])}
     integ.restore_step_control(series)
     assert integ.step_size.ceiling.limit() == pytest.approx(0.01) and integ.step_size.ceiling.steps_left == 4
+
+
+def test_a_held_step_at_one_newton_iteration_does_not_judge_the_regrowth():
+    """A held step that took one Newton iteration (the floor with newton_min_iter = 1) has no
+    work rate to judge a regrowth by: 1 + 1 iterations per held 1.65 dt_Courant made every
+    regrowth to 3.3 dt_Courant (2 + 3) look 1.25x dearer, and the 1e4 ignition star stayed
+    held for 160 steps."""
+    assert judged_work(1.0, 1.0) is None and judged_work(0.0, 0.0) is None
+    assert judged_work(2.0, 3.0) == 5.0
+    c = CutCeiling(growth=2.0, hold=2, work_ratio=1.0)
+    c.record(1.0, True, 8.0, work=judged_work(6, 24))   # cut from 2 to 1
+    c.record(1.0, False, 8.0, work=judged_work(1, 1))
+    c.record(1.0, False, 8.0, work=judged_work(1, 1))   # held twice at the floor: no rate
+    assert c.held_rate is None and c.limit() == 2.0
+    c.record(2.0, False, 8.0, work=judged_work(2, 3))   # kept: the cap grows
+    assert c.cap == 2.0 and c.limit() == 4.0
+    # with a held step above the floor the same regrowth is judged, and undone
+    d = CutCeiling(growth=2.0, hold=2, work_ratio=1.0)
+    d.record(1.0, True, 8.0, work=judged_work(6, 24))
+    d.record(1.0, False, 8.0, work=judged_work(2, 1))
+    d.record(1.0, False, 8.0, work=judged_work(2, 1))   # 3 per unit time
+    d.record(2.0, False, 8.0, work=judged_work(4, 6))   # 5 per unit time: dearer
+    assert d.cap == 1.0 and d.steps_left == 4
 
 
 @pytest.mark.parametrize("dt, limit, expected", [

@@ -53,6 +53,19 @@ def landing_step(dt: float, dt_limit: float, stretch: float = LANDING_STRETCH) -
     return dt_limit / n if dt_limit <= n * (1.0 + stretch) * dt else dt
 
 
+def judged_work(newton: float, linear: float) -> float | None:
+    """A step's work for the ceiling, Newton + GMRES iterations, or None (not judged) where
+    Newton took at most one iteration: that is the floor of a step's count (``newton_min_iter``
+    = 1), reached where Newton has slack, and its work per unit time only grows as dt shrinks.
+    Judged by it, the 1e4 ignition star at K = 100 stayed at 1.65 dt_Courant for 160 steps:
+    held steps of 1 + 1 iterations, each regrowth to 3.3 dt_Courant (2 + 3) refused, while the
+    steps of 12.9 dt_Courant before the cuts had cost 1.8-3.8x less wall time per simulated
+    second (docs/measurements.md, "The implicit ignition steps")."""
+    if not math.isfinite(newton) or newton <= 1:
+        return None
+    return float(newton + linear)
+
+
 @dataclass(kw_only=True)
 class CutCeiling:
     growth: float = 2.0
@@ -86,8 +99,8 @@ class CutCeiling:
             self.steps_left -= 1
         elif regrowing:
             self.cap = dt
-        if not regrowing and dt >= self.cap * (1.0 - 1e-12) and work is not None:
-            self.held_rate = work / dt
+        if not regrowing and dt >= self.cap * (1.0 - 1e-12):
+            self.held_rate = None if work is None else work / dt
         if dt >= target * (1.0 - 1e-12):
             self.cap, self.steps_left, self.next_hold, self.held_rate = None, 0, -1, None
 
@@ -113,7 +126,8 @@ class CutCeiling:
         work = [None] * len(dts) if work is None else work
         for dt, cuts, target, w in zip(dts, rejected, targets, work):
             if math.isfinite(dt):
-                self.record(float(dt), bool(cuts > 0), float(target), None if w is None else float(w))
+                self.record(float(dt), bool(cuts > 0), float(target),
+                            None if w is None or not math.isfinite(w) else float(w))
 
 
 @dataclass(kw_only=True)
@@ -172,7 +186,7 @@ class StepSizeControl:
             if dt < MIN_DT_FRACTION * dt_courant:
                 raise ConvergenceFailure(f"Newton failed to converge down to dt = {dt:.3e} "
                                          f"({result.reason})")
-        self.ceiling.record(dt, rejected > 0, target, work=iterations + linear)
+        self.ceiling.record(dt, rejected > 0, target, work=judged_work(iterations, linear))
         return SolvedStep(result=result, dt=dt, rejected=rejected, iterations=iterations, linear_iterations=linear)
 
     def restore(self, series: dict) -> None:
@@ -182,7 +196,7 @@ class StepSizeControl:
         self.ceiling = self._new_ceiling()
         work = None
         if "newton_iterations" in series and "linear_iterations" in series:
-            work = np.asarray(series["newton_iterations"], dtype=float) + np.asarray(series["linear_iterations"],
-                                                                                       dtype=float)
+            work = [np.nan if w is None else w for w in map(judged_work, series["newton_iterations"],
+                                                           series["linear_iterations"])]
         self.ceiling.replay(series["dt"], series["rejected_steps"],
                             self.courant_multiple * np.asarray(series["dt_courant"], dtype=float), work)
