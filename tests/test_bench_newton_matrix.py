@@ -135,3 +135,37 @@ def test_first_ring_plus_second_ring_is_the_exact_grad_h_jacobian():
         d_full = np.linalg.norm(full - exact, axis=0) / np.linalg.norm(exact - eye, axis=0).max()
         assert d_first.max() > 1e-3, f"{dim}D: the first ring alone should miss the second ({d_first.max():.1e})"
         assert d_full.max() < 1e-6, f"{dim}D: worst column {d_full.max():.1e} with the second ring"
+
+
+def test_deflation_coarse_space_and_adef1():
+    """The coarse space is orthonormal and holds a uniform translation and the homologous
+    radial field exactly (the B-splines sum to one); A-DEF1 solves a right-hand side in
+    A Z exactly (coarse solve exact, fine residual zero), and with Z the span of A's
+    eigenvectors of smallest eigenvalue GMRES needs one iteration less per deflated
+    outlier."""
+    from isfaa.bench.deflation import adef1, coarse_space
+    rng = np.random.default_rng(5)
+    n = 200
+    pos = rng.normal(size=(n, 3))
+    mass = np.full(n, 1.0)
+    z = coarse_space(pos, mass, radial=5, degree=1)
+    np.testing.assert_allclose(z.T @ z, np.eye(z.shape[1]), atol=1e-12)
+    x = pos - pos.mean(axis=0)
+    for field in (np.tile([1.0, 0, 0, 0, 0], n), np.column_stack([x, np.zeros((n, 2))]).ravel()):
+        left = field - z @ (z.T @ field)
+        assert np.linalg.norm(left) < 1e-10 * np.linalg.norm(field)
+    size = 5 * n
+    a = np.eye(size) + 0.1 * rng.normal(size=(size, size)) / np.sqrt(size)
+    az = a @ z
+    pc = adef1(z, az, lambda r: r)  # identity as the fine level
+    c = rng.normal(size=z.shape[1])
+    np.testing.assert_allclose(pc(az @ c), z @ c, atol=1e-10)
+    # a symmetric A with 6 outlying small eigenvalues: deflating their eigenvectors removes them
+    q, _ = np.linalg.qr(rng.normal(size=(size, size)))
+    lam = np.r_[np.full(6, 1e-3) * np.arange(1, 7), 1 + rng.random(size - 6)]
+    s = (q * lam) @ q.T
+    b = rng.normal(size=size)
+    plain = right_preconditioned_gmres_history(lambda v: s @ v, lambda r: r, b, 1e-8, 100)
+    zq = q[:, :6]
+    deflated = right_preconditioned_gmres_history(lambda v: s @ v, adef1(zq, s @ zq, lambda r: r), b, 1e-8, 100)
+    assert len(deflated) <= len(plain) - 5

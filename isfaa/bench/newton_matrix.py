@@ -21,6 +21,12 @@ derivatives, near-field gravity).  Per K this measures
   isfaa bench newton_matrix --n 2000 --courant-multiples 10 50 --kernel wendland_c2 --eigenvalues
   isfaa bench newton_matrix --preconditioners sgs amg     # only these (bj, sgs, pardiso, amg)
   isfaa bench newton_matrix --far-field dense --omega-ring2
+  isfaa bench newton_matrix --n 2000 --courant-multiples 100 300 1000 --deflation 16 2
+
+With ``--deflation RADIAL DEGREE`` column ``gmres_adef1`` is GMRES preconditioned by the
+two-level A-DEF1 of ``deflation.py`` over block SGS, its coarse space of RADIAL radial
+B-splines x monomial fields of degree <= DEGREE (``deflation_columns`` columns, A Z by one
+finite-difference J v each).
 
 With ``--far-field dense`` the gravity Jacobian is ``near`` and the matrix gets, densely,
 the point-mass tidal block of every pair outside the neighbour list (:func:`far_field_blocks`):
@@ -51,11 +57,13 @@ from ..neighbours.geometry import separation
 from ..run.runner import make_integrator, plan_run
 from ..timing import Timers
 from .common import add_out_argument, positive_float, positive_int
+from .deflation import adef1, coarse_space
 
 COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt",
            "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
            "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
            "gmres_amg_1e-1", "gmres_amg_1e-3", "gmres_lu_1e-1", "gmres_lu_1e-3",
+           "deflation_columns", "gmres_adef1_1e-1", "gmres_adef1_1e-3",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
 PRECONDITIONERS = (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso"), ("amg", "block-amg"))
@@ -213,6 +221,9 @@ def add_arguments(parser) -> None:
                              "outside the neighbour list too, and GMRES on its exact LU (default: %(default)s)")
     parser.add_argument("--omega-ring2", action="store_true",
                         help="with --far-field dense: add the grad-h second ring to the dense matrix")
+    parser.add_argument("--deflation", type=positive_int, nargs=2, metavar=("RADIAL", "DEGREE"),
+                        help="also count GMRES with two-level A-DEF1 over block SGS on RADIAL radial B-splines x "
+                             "monomial fields of degree <= DEGREE (<= 2) (default: off)")
     parser.add_argument("--eigenvalues", action="store_true",
                         help="smallest |eigenvalue| and most negative real eigenvalue of J and A (dense, N <~ 1500)")
     parser.add_argument("--preconditioners", nargs="+", choices=[label for label, _ in PRECONDITIONERS],
@@ -268,6 +279,15 @@ def bench_newton_matrix(args) -> None:
             solver.factorize(a, jac)
             m = spla.LinearOperator(a.shape, matvec=lambda r, s=solver: s.solve(r * scale) / scale)
             row[f"gmres_{label}_1e-1"], row[f"gmres_{label}_1e-3"] = _gmres_iterations(matvec, -f / scale, m)
+        row["deflation_columns"] = row["gmres_adef1_1e-1"] = row["gmres_adef1_1e-3"] = float("nan")
+        if args.deflation:
+            fine = make_linear_solver(Timers(), "block-sgs", a.shape[0] // n)
+            fine.factorize(a, jac)
+            z = coarse_space(state.particles.pos, state.particles.mass, *args.deflation, nvar=a.shape[0] // n)
+            az = np.column_stack([matvec(z[:, j]) for j in range(z.shape[1])])
+            m = spla.LinearOperator(a.shape, matvec=adef1(z, az, lambda r, s=fine: s.solve(r * scale) / scale))
+            row["deflation_columns"] = z.shape[1]
+            row["gmres_adef1_1e-1"], row["gmres_adef1_1e-3"] = _gmres_iterations(matvec, -f / scale, m)
         row["gmres_lu_1e-1"] = row["gmres_lu_1e-3"] = float("nan")
         if far == "dense":
             lu = sla.lu_factor(full, check_finite=False)
@@ -282,14 +302,16 @@ def bench_newton_matrix(args) -> None:
               f"{row['gmres_bj_1e-1']:g}/{row['gmres_bj_1e-3']:g}, block SGS {row['gmres_sgs_1e-1']:g}/"
               f"{row['gmres_sgs_1e-3']:g}, PARDISO {row['gmres_pardiso_1e-1']:g}/"
               f"{row['gmres_pardiso_1e-3']:g}, block AMG {row['gmres_amg_1e-1']:g}/{row['gmres_amg_1e-3']:g}, "
-              f"dense LU {row['gmres_lu_1e-1']:g}/{row['gmres_lu_1e-3']:g} "
+              f"dense LU {row['gmres_lu_1e-1']:g}/{row['gmres_lu_1e-3']:g}, "
+              f"A-DEF1 ({row['deflation_columns']:g} columns) {row['gmres_adef1_1e-1']:g}/{row['gmres_adef1_1e-3']:g} "
               f"(nan: not within {GMRES_RESTART} or not run)"
               + (f"; min |eig| exact {row['min_abs_eig_exact']:.3g} (min real {row['min_real_eig_exact']:.3g}), "
                  f"analytic {row['min_abs_eig_analytic']:.3g} (min real {row['min_real_eig_analytic']:.3g})"
                  if eig else ""), flush=True)
     args.out.mkdir(parents=True, exist_ok=True)
     suffix = (f"_{args.kernel}" if args.kernel else "") + ("" if sets["grad_h"] else "_no-grad-h") \
-        + ("" if far == "sparse" else f"_{far_label}")
+        + ("" if far == "sparse" else f"_{far_label}") \
+        + (f"_deflation{args.deflation[0]}x{args.deflation[1]}" if args.deflation else "")
     with open(args.out / f"newton_matrix{suffix}.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, COLUMNS, extrasaction="ignore")
         w.writeheader()
