@@ -120,9 +120,10 @@ class WDIgnition(WhiteDwarf):
     name = "wd_ignition"
     description = "near-Chandrasekhar C/O white dwarf with a hot core running away by carbon burning (CGS)"
     physics_terms = ("continuity", "pressure", "viscosity", "gravity", "burning")
-    implicit_advice = ("not yet: at n = 2000 (7e8 K core) implicit K = 100 ran away within 1.6 % of explicit at "
-                       "0.89x its speed, Newton holding the steps at 6-13 dt_Courant (issue: steps beyond the "
-                       "dynamical time)")
+    implicit_advice = ("implicit K = 100 (integrator=implicit): at n = 1e4 (7e8 K core) it ran away 3.5 % before "
+                       "explicit at 1.65x its speed, holding K = 100 (0.2 t_dyn) until the burning's bound took "
+                       "over; at n = 2000 K = 30-1000 scattered -10 to +6 % about explicit, as the core's edge "
+                       "overturns (docs/scenes/burning.md)")
     # the core's T must be the one asked when the run starts, and the star in equilibrium with it
     isothermal_rounds = True
     params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
