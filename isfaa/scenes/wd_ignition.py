@@ -133,7 +133,11 @@ class WDIgnition(WhiteDwarf):
               # the quasi-static preset's 3e-3 leaves the energy residual, with the burn's steep
               # source in it, unconverged: at n = 2000 that run ran away 8.1 % before explicit,
               # at 1e-6 1.6 % (docs/measurements.md, "The relaxed star's central density")
-              "newton_tol": replace(COMMON["newton_tol"], default=1e-6)}
+              "newton_tol": replace(COMMON["newton_tol"], default=1e-6),
+              # theta 0.6 (the white dwarf's) drifts by ~1e-4 |E_grav| at these steps, 3x the energy
+              # the runaway releases: at n = 2000, K = 100 it ran away 3.0 % after explicit, the
+              # centred theta 0.3 % (docs/measurements.md, "The implicit ignition steps")
+              "theta": replace(COMMON["theta"], default=0.5)}
 
     # -- the star ---------------------------------------------------------------------
     def star_values(self, values) -> dict:
