@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
 from isfaa.bench.newton_matrix import (add_omega_second_ring, far_field_blocks, right_preconditioned_gmres_history,
@@ -169,3 +170,30 @@ def test_deflation_coarse_space_and_adef1():
     zq = q[:, :6]
     deflated = right_preconditioned_gmres_history(lambda v: s @ v, adef1(zq, s @ zq, lambda r: r), b, 1e-8, 100)
     assert len(deflated) <= len(plain) - 5
+
+
+def test_line_profile_finds_where_the_residual_leaves_its_linear_model():
+    """F(y) = y + c y^2 (componentwise, scale 1) from y0 with the exact Newton direction
+    d = -F / (1 + 2 c y0): |F(y0 + lambda d)| departs from |F + lambda J d| = (1 - lambda)
+    |F| by exactly c lambda^2 d^2, so the largest lambda within 1 % is the first halving where
+    c lambda^2 d^2 <= 0.01 (1 - lambda) |F|; with c = 0 it is lambda = 1."""
+    from isfaa.bench.newton_matrix import largest_linear_lambda, line_profile
+    y0 = np.full(4, 1.0)
+    scale = np.ones(4)
+    for c, expect in ((0.0, 1.0), (30.0, None)):
+        f0 = y0 + c * y0 ** 2
+        jd = -f0
+        d = jd / (1 + 2 * c * y0)
+        rows = line_profile(lambda y, c=c: y + c * y ** 2, y0, f0, scale, d, jd)
+        assert rows[0][0] == 1.0 and len(rows) == 13
+        for lam, actual, model in rows:
+            assert model == pytest.approx(1 - lam)
+            exact = np.abs(f0 + lam * jd + c * (lam * d) ** 2)[0] / f0[0]
+            assert actual == pytest.approx(exact, rel=1e-12)
+        lam = largest_linear_lambda(rows)
+        if expect is not None:
+            assert lam == expect
+        else:  # the first lambda where c (lam d)^2 <= 1 % of (1 - lam) |F|
+            assert 0 < lam < 1
+            assert c * (lam * d[0]) ** 2 <= 0.01 * (1 - lam) * f0[0] * (1 + 1e-12)
+            assert c * (2 * lam * d[0]) ** 2 > 0.01 * (1 - 2 * lam) * f0[0]

@@ -23,6 +23,12 @@ derivatives, near-field gravity).  Per K this measures
   isfaa bench newton_matrix --far-field dense --omega-ring2
   isfaa bench newton_matrix --n 2000 --courant-multiples 100 300 1000 --deflation 16 2
 
+With ``--far-field dense --omega-ring2 --line-profile`` the Newton direction d of the (nearly)
+exact matrix (GMRES on J v to 1e-4, preconditioned by its dense LU) is followed from y0:
+|F(y0 + lambda d)|_2 against the linear model |F + lambda J d|_2 for lambda = 1, 1/2, ...,
+1/4096 (:func:`line_profile`), with the step's largest displacement a |dv| / h and density
+change; ``newton_lambda_linear`` is the largest lambda where the two agree within 1 %.
+
 With ``--deflation RADIAL DEGREE`` column ``gmres_adef1`` is GMRES preconditioned by the
 two-level A-DEF1 of ``deflation.py`` over block SGS, its coarse space of RADIAL radial
 B-splines x monomial fields of degree <= DEGREE (``deflation_columns`` columns, A Z by one
@@ -49,11 +55,13 @@ import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
 from ..integrators import SimState
+from ..integrators.state import NumericalInstability
 from ..integrators.implicit.krylov import gmres_right
 from ..integrators.implicit.newton import fd_matvec
 from ..integrators.implicit.preconditioners import make_linear_solver
 from ..integrators.implicit.residual import StepResidual, residual_scales
 from ..neighbours.geometry import separation
+from ..physics.eos.base import EOSRangeError
 from ..run.runner import make_integrator, plan_run
 from ..timing import Timers
 from .common import add_out_argument, positive_float, positive_int
@@ -64,6 +72,7 @@ COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt",
            "gmres_bj_1e-1", "gmres_bj_1e-3", "gmres_sgs_1e-1", "gmres_sgs_1e-3", "gmres_pardiso_1e-1", "gmres_pardiso_1e-3",
            "gmres_amg_1e-1", "gmres_amg_1e-3", "gmres_lu_1e-1", "gmres_lu_1e-3",
            "deflation_columns", "gmres_adef1_1e-1", "gmres_adef1_1e-3",
+           "newton_step_max_disp_over_h", "newton_step_max_drho_over_rho", "newton_lambda_linear",
            "min_abs_eig_exact", "min_real_eig_exact", "min_abs_eig_analytic", "min_real_eig_analytic")
 GMRES_RESTART = 200
 PRECONDITIONERS = (("bj", "block-jacobi"), ("sgs", "block-sgs"), ("pardiso", "pardiso"), ("amg", "block-amg"))
@@ -191,6 +200,49 @@ def _gmres_iterations(matvec, rhs, precond) -> tuple[float, float]:
     return first(1e-1), first(1e-3)
 
 
+LINE_PROFILE_STEPS = 13  # lambda = 1, 1/2, ..., 1/4096
+
+
+def line_profile(residual, y, f, scale, d, jd) -> list[tuple[float, float, float]]:
+    """(lambda, |F(y + lambda d)|_2 / |F(y)|_2, |F + lambda J d|_2 / |F(y)|_2) for lambda = 1,
+    1/2, ..., 2^-(LINE_PROFILE_STEPS - 1), norms of F / scale (``jd`` = J d; NaN where the
+    trial state is invalid): where the residual leaves its linear model along the Newton
+    direction ``d``."""
+    base = np.linalg.norm(f / scale)
+    rows = []
+    for j in range(LINE_PROFILE_STEPS):
+        lam = 0.5 ** j
+        try:
+            actual = float(np.linalg.norm(residual(y + lam * d) / scale)) / base
+        except (NumericalInstability, EOSRangeError, FloatingPointError):
+            actual = float("nan")
+        rows.append((lam, actual, float(np.linalg.norm((f + lam * jd) / scale)) / base))
+    return rows
+
+
+def largest_linear_lambda(rows, tol: float = 0.01) -> float:
+    """The largest lambda of ``line_profile`` rows where the residual is within ``tol``
+    (relative) of its linear model (0 where none is)."""
+    for lam, actual, model in rows:
+        if np.isfinite(actual) and abs(actual - model) <= tol * max(model, 1e-300):
+            return lam
+    return 0.0
+
+
+def _newton_direction_row(residual, y, f, scale, lu, p, a, matvec) -> dict:
+    """The exact-LU Newton direction's size and line profile (module docstring)."""
+    z, _ = gmres_right(matvec, lambda r: sla.lu_solve(lu, r * scale, check_finite=False) / scale, -f / scale,
+                       1e-4, GMRES_RESTART)
+    d = z * scale
+    du = d.reshape(p.n, -1)
+    rows = line_profile(residual, y, f, scale, d, matvec(z) * scale)
+    for lam, actual, model in rows:
+        print(f"   lambda {lam:.3g}: |F(y0 + lambda d)| {actual:.4g}, linear model {model:.4g} (of |F(y0)|)")
+    return {"newton_step_max_disp_over_h": float(np.max(a * np.linalg.norm(du[:, :p.dim], axis=1) / p.h)),
+            "newton_step_max_drho_over_rho": float(np.max(np.abs(du[:, p.dim + 1]) / p.rho)),
+            "newton_lambda_linear": largest_linear_lambda(rows)}
+
+
 def _eigen(residual, a, y, scale) -> dict:
     size = y.size
     exact = np.empty((size, size))
@@ -221,6 +273,9 @@ def add_arguments(parser) -> None:
                              "outside the neighbour list too, and GMRES on its exact LU (default: %(default)s)")
     parser.add_argument("--omega-ring2", action="store_true",
                         help="with --far-field dense: add the grad-h second ring to the dense matrix")
+    parser.add_argument("--line-profile", action="store_true",
+                        help="with --far-field dense --omega-ring2: follow the exact matrix's Newton direction and "
+                             "print the residual against its linear model along it")
     parser.add_argument("--deflation", type=positive_int, nargs=2, metavar=("RADIAL", "DEGREE"),
                         help="also count GMRES with two-level A-DEF1 over block SGS on RADIAL radial B-splines x "
                              "monomial fields of degree <= DEGREE (<= 2) (default: off)")
@@ -236,6 +291,8 @@ def add_arguments(parser) -> None:
 def run(args) -> None:
     if args.omega_ring2 and (args.far_field != "dense" or not args.grad_h):
         raise ValueError("--omega-ring2 needs --far-field dense and grad-h on (the term lives in a dense matrix)")
+    if args.line_profile and not args.omega_ring2:
+        raise ValueError("--line-profile needs --far-field dense --omega-ring2 (the Newton direction of the exact matrix)")
     bench_newton_matrix(args)
 
 
@@ -293,6 +350,8 @@ def bench_newton_matrix(args) -> None:
             lu = sla.lu_factor(full, check_finite=False)
             m = spla.LinearOperator(a.shape, matvec=lambda r: sla.lu_solve(lu, r * scale, check_finite=False) / scale)
             row["gmres_lu_1e-1"], row["gmres_lu_1e-3"] = _gmres_iterations(matvec, -f / scale, m)
+            if args.line_profile:
+                row.update(_newton_direction_row(residual, y, f, scale, lu, state.particles, residual.a, matvec))
         if eig:
             row.update(_eigen(residual, full, y, scale))
         rows.append(row)
