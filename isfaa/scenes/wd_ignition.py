@@ -120,10 +120,9 @@ class WDIgnition(WhiteDwarf):
     name = "wd_ignition"
     description = "near-Chandrasekhar C/O white dwarf with a hot core running away by carbon burning (CGS)"
     physics_terms = ("continuity", "pressure", "viscosity", "gravity", "burning")
-    implicit_advice = ("implicit K = 100 (integrator=implicit): at n = 1e4 (7e8 K core) it ran away 3.5 % before "
-                       "explicit at 1.65x its speed, holding K = 100 (0.2 t_dyn) until the burning's bound took "
-                       "over; at n = 2000 K = 30-1000 scattered -10 to +6 % about explicit, as the core's edge "
-                       "overturns (docs/scenes/burning.md)")
+    implicit_advice = ("implicit K = 100, theta 1/2 (integrator=implicit): at n = 1e4 (7e8 K core) it ran away "
+                       "0.8 % before explicit at 2.2x its speed, holding K = 100 (0.2 t_dyn) until the burning's "
+                       "bound took over; Newton does not reach K = 300 on these stars (docs/scenes/burning.md)")
     # the core's T must be the one asked when the run starts, and the star in equilibrium with it
     isothermal_rounds = True
     params = {**IGNITION_PARAMS, **_STAR_PARAMS, **BURNING_PARAMS,
