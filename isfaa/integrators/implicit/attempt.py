@@ -116,9 +116,9 @@ def burn_jump(burning, burn, eos_end) -> str:
     over the step) at the step's end, or '' where it did not.  The step bound predicts that
     change from the start's heating, which the first steps of fresh fuel underestimate as
     the proton and alpha captures start.  Only the burn's own heat counts: the flow's
-    compressions also change T (the cold envelope's, ~1e7 K, by ~1 % in 3 dt_Courant of the
-    n = 2000 ignition star), and judged by that the steps were held at ~3 dt_Courant while
-    the burning allowed ~600 (docs/measurements.md, "The implicit ignition steps").  A
+    compressions also change T (by 1.06 % in a 6 dt_Courant step of the n = 2000 ignition
+    star, where the step bound put the burn's share at ~5e-5), and judged by that the steps
+    were held at ~3 dt_Courant while the burning allowed ~600 (docs/measurements.md, "The implicit ignition steps").  A
     refused step is retried at dt/2."""
     heat = np.abs(burn.source) * eos_end.dt_du / eos_end.temperature
     jump = float(np.max(heat)) if heat.size else 0.0
