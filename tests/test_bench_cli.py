@@ -95,6 +95,9 @@ def test_options_reach_the_benchmark_parsed(monkeypatch):
     (["bench", "newton_matrix", "--far-field", "full"], "invalid choice: 'full'"),
     (["bench", "tree", "--sizes", "1000"], "the cost exponent needs at least 2"),
     (["bench", "newton_matrix", "--omega-ring2"], "--omega-ring2 needs --far-field dense"),
+    (["bench", "newton_matrix", "--line-profile"], "--line-profile needs --far-field dense --omega-ring2"),
+    (["bench", "newton_matrix", "--deflation", "16", "3"], "allowed RADIAL >= 4 (cubic splines) and DEGREE 1 or 2"),
+    (["bench", "newton_matrix", "--deflation", "3", "1"], "allowed RADIAL >= 4"),
     (["bench", "implicit_box", "--sizes", "50000", "--solvers", "direct-pardiso"], "direct-pardiso N <= 3000"),
 ])
 def test_bad_options_are_one_line_errors(argv, message, capsys):

@@ -65,7 +65,7 @@ from ..physics.eos.base import EOSRangeError
 from ..run.runner import make_integrator, plan_run
 from ..timing import Timers
 from .common import add_out_argument, positive_float, positive_int
-from .deflation import adef1, coarse_space
+from .deflation import SPLINE_ORDER, adef1, coarse_space
 
 COLUMNS = ("n", "kernel", "grad_h", "far_field", "K", "dt",
            "err_random_v", "err_radial_v", "err_random_u", "err_random_rho",
@@ -293,6 +293,9 @@ def run(args) -> None:
         raise ValueError("--omega-ring2 needs --far-field dense and grad-h on (the term lives in a dense matrix)")
     if args.line_profile and not args.omega_ring2:
         raise ValueError("--line-profile needs --far-field dense --omega-ring2 (the Newton direction of the exact matrix)")
+    if args.deflation and not (args.deflation[0] >= SPLINE_ORDER + 1 and args.deflation[1] <= 2):
+        raise ValueError(f"--deflation RADIAL DEGREE: allowed RADIAL >= {SPLINE_ORDER + 1} (cubic splines) and "
+                         f"DEGREE 1 or 2, got {args.deflation[0]} {args.deflation[1]}")
     bench_newton_matrix(args)
 
 
