@@ -196,7 +196,6 @@ class StepSizeControl:
         self.ceiling = self._new_ceiling()
         work = None
         if "newton_iterations" in series and "linear_iterations" in series:
-            work = [np.nan if w is None else w for w in map(judged_work, series["newton_iterations"],
-                                                           series["linear_iterations"])]
+            work = list(map(judged_work, series["newton_iterations"], series["linear_iterations"]))
         self.ceiling.replay(series["dt"], series["rejected_steps"],
                             self.courant_multiple * np.asarray(series["dt_courant"], dtype=float), work)
